@@ -1,0 +1,48 @@
+# Shared compile settings for the project's own targets.
+
+add_library(simulcap_options INTERFACE)
+target_compile_options(simulcap_options INTERFACE
+  $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wno-unused-parameter>)
+if(SIMULCAP_NATIVE)
+  target_compile_options(simulcap_options INTERFACE -march=native)
+endif()
+if(SIMULCAP_SANITIZE)
+  target_compile_options(simulcap_options INTERFACE
+    -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(simulcap_options INTERFACE -fsanitize=address,undefined)
+endif()
+
+# simulcap_module(NAME folder SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
+# One static library per libcore concept folder.
+function(simulcap_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  if(NOT M_SOURCES)  # header-only so far
+    add_library(${name} INTERFACE)
+    target_include_directories(${name} INTERFACE ${PROJECT_SOURCE_DIR}/libcore)
+    target_link_libraries(${name} INTERFACE simulcap_options ${M_PUBLIC_DEPS})
+    return()
+  endif()
+  add_library(${name} STATIC ${M_SOURCES})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR}/libcore)
+  target_link_libraries(${name} PUBLIC simulcap_options ${M_PUBLIC_DEPS} PRIVATE ${M_PRIVATE_DEPS})
+endfunction()
+
+# simulcap_stage(NAME main.cpp DEPS ...): an executable simulcap-NAME in build/bin.
+function(simulcap_stage name)
+  cmake_parse_arguments(S "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(simulcap-${name} ${S_SOURCES})
+  target_link_libraries(simulcap-${name} PRIVATE simulcap_options ${S_DEPS})
+endfunction()
+
+# simulcap_test(NAME SOURCES ... DEPS ...): a GoogleTest binary registered with ctest.
+function(simulcap_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE simulcap_options ${T_DEPS} GTest::gtest GTest::gtest_main)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  target_compile_definitions(${name} PRIVATE
+    SIMULCAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
+    SIMULCAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  include(GoogleTest)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()

@@ -1,0 +1,48 @@
+# libcore: one static library per concept folder. Each folder's sources are globbed so a
+# new kernel file needs no edit here; dependencies are declared per module, and the heavy
+# ones (OpenVDB, CGAL, Ceres, OpenMesh, tinygltf) are PRIVATE wherever headers allow.
+
+macro(simulcap_glob var folder)
+  file(GLOB ${var} CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+endmacro()
+
+simulcap_glob(BASE_SRC base)
+simulcap_glob(CONFIG_SRC config)
+simulcap_module(simulcap_base SOURCES ${BASE_SRC} ${CONFIG_SRC}
+  PUBLIC_DEPS nlohmann_json::nlohmann_json)
+target_compile_definitions(simulcap_base PRIVATE
+  SIMULCAP_DEFAULT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
+
+simulcap_glob(STAGE_SRC stage)
+simulcap_module(simulcap_stage SOURCES ${STAGE_SRC}
+  PUBLIC_DEPS simulcap_base PRIVATE_DEPS TBB::tbb)
+target_compile_definitions(simulcap_stage PRIVATE SIMULCAP_VERSION="${PROJECT_VERSION}")
+
+simulcap_glob(MESH_SRC mesh)
+simulcap_module(simulcap_mesh SOURCES ${MESH_SRC}
+  PUBLIC_DEPS simulcap_base Eigen3::Eigen)
+
+simulcap_glob(CAMERA_SRC camera)
+simulcap_module(simulcap_camera SOURCES ${CAMERA_SRC}
+  PUBLIC_DEPS simulcap_base Eigen3::Eigen opencv_core PRIVATE_DEPS opencv_imgproc TBB::tbb)
+
+simulcap_glob(RENDER_SRC render)
+simulcap_module(simulcap_render SOURCES ${RENDER_SRC}
+  PUBLIC_DEPS simulcap_mesh simulcap_camera PRIVATE_DEPS TBB::tbb)
+
+simulcap_glob(IMAGE_SRC image)
+simulcap_module(simulcap_image SOURCES ${IMAGE_SRC}
+  PUBLIC_DEPS simulcap_base opencv_core PRIVATE_DEPS opencv_imgproc opencv_imgcodecs)
+
+simulcap_glob(IO_SRC io)
+simulcap_module(simulcap_io SOURCES ${IO_SRC}
+  PUBLIC_DEPS simulcap_base simulcap_mesh simulcap_camera simulcap_image opencv_core
+  PRIVATE_DEPS opencv_imgproc opencv_imgcodecs OpenEXR::OpenEXR OpenMeshCore TinyGLTF::TinyGLTF
+               TBB::tbb)
+target_include_directories(simulcap_io SYSTEM PRIVATE ${SIMULCAP_STB_INCLUDE_DIR})
+
+simulcap_glob(VOLUME_SRC volume)
+if(VOLUME_SRC)
+  simulcap_module(simulcap_volume SOURCES ${VOLUME_SRC}
+    PUBLIC_DEPS simulcap_base simulcap_mesh OpenVDB::openvdb)
+endif()

@@ -1,0 +1,45 @@
+#pragma once
+/// @file TriMesh.h
+/// @brief The project's triangle mesh: flat arrays of positions, faces and optional
+/// per-vertex normals and colours. Connectivity-heavy work converts to OpenMesh or CGAL.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace simulcap {
+
+using Vec3f = Eigen::Vector3f;
+using Vec3i = Eigen::Vector3i;
+using Rgb8 = Eigen::Matrix<std::uint8_t, 3, 1>;
+
+struct TriMesh {
+  std::vector<Vec3f> vertices;
+  std::vector<Vec3i> faces;    ///< counter-clockwise seen from outside
+  std::vector<Vec3f> normals;  ///< per vertex; empty or vertices.size()
+  std::vector<Rgb8> colors;    ///< per vertex RGB; empty or vertices.size()
+
+  std::size_t vertexCount() const { return vertices.size(); }
+  std::size_t faceCount() const { return faces.size(); }
+  bool hasNormals() const { return !normals.empty(); }
+  bool hasColors() const { return !colors.empty(); }
+};
+
+/// @brief Area-weighted vertex normals (unit length; zero for isolated vertices).
+void computeVertexNormals(TriMesh& mesh);
+
+/// @brief Empty string if the mesh is well formed (indices in range, finite positions,
+/// attribute arrays of matching size), else a description of the first problem.
+std::string validateMesh(const TriMesh& mesh);
+
+/// @brief Axis-aligned bounds; min > max for an empty mesh.
+void meshBounds(const TriMesh& mesh, Vec3f& min, Vec3f& max);
+
+/// @brief Procedural shapes for tests and benchmarks (outward-facing, closed).
+TriMesh makeUvSphere(const Vec3f& center, float radius, int rings, int segments);
+/// @brief A square in the plane through @p center with normal @p normal, side @p size,
+/// split into 2*n*n triangles.
+TriMesh makeQuad(const Vec3f& center, const Vec3f& normal, float size, int n);
+
+}  // namespace simulcap
