@@ -30,6 +30,7 @@ include(SimulCapDependencies)
 include(SimulCapTargets)
 
 add_subdirectory(libcore)
+add_subdirectory(datasets)
 add_subdirectory(stages)
 if(SIMULCAP_BUILD_TESTS)
   enable_testing()

@@ -1,0 +1,67 @@
+# SimulCap per-sequence pipeline. Targets are the stage artifacts, so make re-runs only
+# what is stale (an artifact is its folder's stage.json, written last by every stage).
+#
+#   make -f pipelines/simulcap.mk SEQ=sequences/testscene RUN=runs/testscene
+#   make -f pipelines/simulcap.mk SEQ=... RUN=... CONFIG="configs/ablation/x.jsonc" SET="a.b=1"
+#
+# Variables
+#   SEQ      input RGBD sequence folder (datasets/README.md)                  [required]
+#   RUN      run folder; each stage writes RUN/<stage>/                       [runs/<SEQ name>]
+#   BIN      folder of the simulcap-* executables                            [build/bin]
+#   CONFIG   config overlays, applied in order                               []
+#   SET      key=value overrides                                             []
+#   THREADS  worker threads per stage (0 = all cores)                        [0]
+#   SEED     random seed                                                     [0]
+# Swapping a stage (ablations, baselines): every stage's command is a variable, e.g.
+#   make -f pipelines/simulcap.mk ... INSPECT=/path/to/my-inspect
+# A replacement must accept the same arguments and write the same artifact.
+#
+# Stages so far: inspect (validation report + contact sheet). Each later stage adds a rule
+# of the same shape: RUN/<stage>/stage.json depends on the previous artifacts, the stage's
+# executable and RUN/.flags.
+
+ifndef SEQ
+$(error SEQ is required: make -f pipelines/simulcap.mk SEQ=path/to/sequence [RUN=runs/name])
+endif
+SEQ     := $(patsubst %/,%,$(SEQ))
+RUN     ?= runs/$(notdir $(SEQ))
+BIN     ?= build/bin
+CONFIG  ?=
+SET     ?=
+THREADS ?= 0
+SEED    ?= 0
+
+INSPECT ?= $(BIN)/simulcap-inspect
+
+COMMON := $(foreach c,$(CONFIG),--config $(c)) $(foreach s,$(SET),--set $(s)) \
+          --threads $(THREADS) --seed $(SEED)
+
+# The frames of the sequence: a changed or added frame makes every stage stale.
+SEQ_FILES := $(SEQ)/camera.json $(wildcard $(SEQ)/sequence.json $(SEQ)/timestamps.txt \
+             $(SEQ)/depth/*.png $(SEQ)/color/*.png)
+
+.PHONY: all inspect clean
+.DELETE_ON_ERROR:
+
+all: inspect
+
+# RUN/.flags changes only when the command-line flags change, so a different --set or
+# --seed re-runs the stages, while an unchanged one does not.
+$(RUN)/.flags: FORCE | $(RUN)
+	@echo '$(COMMON) $(CONFIG)' | cmp -s - $@ || echo '$(COMMON) $(CONFIG)' > $@
+FORCE:
+
+$(RUN):
+	mkdir -p $@
+
+inspect: $(RUN)/inspect/summary.txt
+
+# simulcap-inspect is a checker rather than a stage: it writes no folder of its own, so the
+# rule gives it one (summary + contact sheet), written to temporaries and renamed.
+$(RUN)/inspect/summary.txt: $(SEQ_FILES) $(CONFIG) $(RUN)/.flags
+	mkdir -p $(RUN)/inspect
+	$(INSPECT) $(SEQ) --sheet $(RUN)/inspect/sheet.png $(COMMON) > $@.tmp
+	mv $@.tmp $@
+
+clean:
+	rm -rf $(RUN)
