@@ -1,0 +1,7 @@
+# End-to-end tests of the stage executables: they run build/bin/simulcap-<stage> on data
+# written in the test, so each test target builds after the executables it runs.
+simulcap_test(test_inspect_cli SOURCES test_inspect_cli.cpp DEPS opencv_core opencv_imgcodecs)
+add_dependencies(test_inspect_cli simulcap-inspect)
+
+simulcap_test(test_convert_tum_cli SOURCES test_convert_tum_cli.cpp DEPS opencv_core opencv_imgcodecs)
+add_dependencies(test_convert_tum_cli simulcap-convert-tum simulcap-inspect)
