@@ -1,5 +1,7 @@
 #include "base/Files.h"
 
+#include "base/FileSink.h"
+
 #include <unistd.h>
 
 #include <cstdio>
@@ -67,6 +69,18 @@ std::string frameFileName(int index, const std::string& extension) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%06d", index);
   return buf + extension;
+}
+
+FileSink FileSink::folder(const fs::path& dir) {
+  fs::create_directories(dir);
+  FileSink sink;
+  sink.write = [dir](const std::string& rel, const std::function<void(const fs::path&)>& writer) {
+    const fs::path p = dir / rel;
+    fs::create_directories(p.parent_path());
+    writeFileAtomic(p, writer);
+  };
+  sink.has = [dir](const std::string& rel) { return fs::exists(dir / rel); };
+  return sink;
 }
 
 }  // namespace simulcap

@@ -683,18 +683,6 @@ cv::Mat sequenceContactSheet(const RgbdSequence& seq, const std::vector<int>& fr
 // ---------------------------------------------------------------------------------------
 // Writer
 
-FileSink FileSink::folder(const fs::path& dir) {
-  fs::create_directories(dir);
-  FileSink sink;
-  sink.write = [dir](const std::string& rel, const std::function<void(const fs::path&)>& writer) {
-    const fs::path p = dir / rel;
-    fs::create_directories(p.parent_path());
-    writeFileAtomic(p, writer);
-  };
-  sink.has = [dir](const std::string& rel) { return fs::exists(dir / rel); };
-  return sink;
-}
-
 RgbdSequenceWriter::RgbdSequenceWriter(FileSink sink, CameraInfo camera)
     : sink_(std::move(sink)), camera_(std::move(camera)) {
   if (const std::string p = camera_.intrinsics.problem(); !p.empty()) {

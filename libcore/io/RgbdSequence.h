@@ -23,6 +23,7 @@
 #include <Eigen/Core>
 #include <opencv2/core/mat.hpp>
 
+#include "base/FileSink.h"
 #include "camera/PinholeCamera.h"
 
 namespace simulcap {
@@ -200,17 +201,6 @@ std::string sequenceSummary(const RgbdSequence& seq, const SequenceStats& stats)
 /// @brief Contact sheet of @p frames: one row per frame with colour, colourised depth
 /// (fixed range of image/Colorize.h), ground-truth labels and each reference depth.
 cv::Mat sequenceContactSheet(const RgbdSequence& seq, const std::vector<int>& frames);
-
-/// @brief Where a writer puts files: @c write gets a path relative to the sequence root
-/// and a function that writes the content to a temporary path it is given; @c has tells
-/// whether a file is already complete (for resuming).
-struct FileSink {
-  std::function<void(const std::string&, const std::function<void(const fs::path&)>&)> write;
-  std::function<bool(const std::string&)> has;
-
-  /// @brief Writes into @p dir (created if needed), one atomic file at a time.
-  static FileSink folder(const fs::path& dir);
-};
 
 /// @brief Writes a sequence in the layout above (used by converters and the generator).
 class RgbdSequenceWriter {

@@ -136,6 +136,15 @@ void StageOutput::writeJson(const std::string& rel, const OrderedJson& json) {
   writeText(rel, json.dump(2) + "\n");
 }
 
+FileSink StageOutput::sink() {
+  FileSink s;
+  s.write = [this](const std::string& rel, const std::function<void(const fs::path&)>& w) {
+    write(rel, w);
+  };
+  s.has = [this](const std::string& rel) { return has(rel); };
+  return s;
+}
+
 fs::path StageOutput::checkpointDir() const {
   const fs::path p = partial_ / kCheckpointDir;
   fs::create_directories(p);

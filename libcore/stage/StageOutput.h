@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "base/FileSink.h"
 #include "base/Json.h"
 
 namespace simulcap {
@@ -50,6 +51,9 @@ class StageOutput {
   void write(const std::string& rel, const std::function<void(const fs::path&)>& writer);
   void writeText(const std::string& rel, const std::string& text);
   void writeJson(const std::string& rel, const OrderedJson& json);
+
+  /// @brief This output as a FileSink (writes go through write(), has() through has()).
+  FileSink sink();
 
   /// @brief Folder for per-frame state checkpoints; removed by commit().
   fs::path checkpointDir() const;

@@ -27,15 +27,6 @@ PinholeCamera intrinsicsFromArgs(const Arguments& args) {
   return cam;
 }
 
-FileSink stageSink(StageOutput& out) {
-  FileSink sink;
-  sink.write = [&out](const std::string& rel, const std::function<void(const fs::path&)>& w) {
-    out.write(rel, w);
-  };
-  sink.has = [&out](const std::string& rel) { return out.has(rel); };
-  return sink;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -94,7 +85,7 @@ int main(int argc, char** argv) {
     std::vector<std::pair<std::string, fs::path>> inputs = {{"tum", tumDir}};
     if (!assoc.empty()) inputs.emplace_back("associations", assoc);
     StageOutput& out = ctx.openOutput(inputs);
-    RgbdSequenceWriter writer(stageSink(out), camera);
+    RgbdSequenceWriter writer(out.sink(), camera);
     {
       auto step = ctx.step("convert");
       importTum(tum, writer);

@@ -5,3 +5,7 @@ add_dependencies(test_inspect_cli simulcap-inspect)
 
 simulcap_test(test_convert_tum_cli SOURCES test_convert_tum_cli.cpp DEPS opencv_core opencv_imgcodecs)
 add_dependencies(test_convert_tum_cli simulcap-convert-tum simulcap-inspect)
+
+simulcap_test(test_stage_framework_cli SOURCES test_stage_framework_cli.cpp
+              DEPS opencv_core nlohmann_json::nlohmann_json)
+add_dependencies(test_stage_framework_cli simulcap-testscene simulcap-inspect simulcap-convert-tum)
