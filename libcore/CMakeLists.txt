@@ -39,10 +39,10 @@ simulcap_module(simulcap_io SOURCES ${IO_SRC}
   PUBLIC_DEPS simulcap_base simulcap_mesh simulcap_camera simulcap_image opencv_core
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs OpenEXR::OpenEXR OpenMeshCore TinyGLTF::TinyGLTF
                TBB::tbb)
+
+# tiny_gltf.h includes <stb_image.h>, which Debian's libstb-dev puts under stb/.
 target_include_directories(simulcap_io SYSTEM PRIVATE ${SIMULCAP_STB_INCLUDE_DIR})
 
 simulcap_glob(VOLUME_SRC volume)
-if(VOLUME_SRC)
-  simulcap_module(simulcap_volume SOURCES ${VOLUME_SRC}
-    PUBLIC_DEPS simulcap_base simulcap_mesh OpenVDB::openvdb)
-endif()
+simulcap_module(simulcap_volume SOURCES ${VOLUME_SRC}
+  PUBLIC_DEPS simulcap_base simulcap_mesh OpenVDB::openvdb opencv_core PRIVATE_DEPS opencv_imgproc)

@@ -654,7 +654,8 @@ std::string sequenceSummary(const RgbdSequence& seq, const SequenceStats& stats)
   return s;
 }
 
-cv::Mat sequenceContactSheet(const RgbdSequence& seq, const std::vector<int>& frames) {
+cv::Mat sequenceContactSheet(const RgbdSequence& seq, const std::vector<int>& frames,
+                             const std::string& title) {
   const DepthColorRange range;
   std::vector<SheetCell> cells;
   int columns = 2;
@@ -675,7 +676,8 @@ cv::Mat sequenceContactSheet(const RgbdSequence& seq, const std::vector<int>& fr
   }
   ContactSheetOptions options;
   options.columns = columns;
-  options.title = format("%s  depth %.1f-%.1f m", displayName(seq.dir()).c_str(),
+  options.title = format("%s  depth %.1f-%.1f m",
+                         (title.empty() ? displayName(seq.dir()) : title).c_str(),
                          range.nearM, range.farM);
   return composeContactSheet(cells, options);
 }

@@ -200,7 +200,10 @@ std::string sequenceSummary(const RgbdSequence& seq, const SequenceStats& stats)
 
 /// @brief Contact sheet of @p frames: one row per frame with colour, colourised depth
 /// (fixed range of image/Colorize.h), ground-truth labels and each reference depth.
-cv::Mat sequenceContactSheet(const RgbdSequence& seq, const std::vector<int>& frames);
+/// @p title heads the sheet (default: the folder's name; stages writing into a partial
+/// folder pass a name that does not depend on where the output goes).
+cv::Mat sequenceContactSheet(const RgbdSequence& seq, const std::vector<int>& frames,
+                             const std::string& title = "");
 
 /// @brief Writes a sequence in the layout above (used by converters and the generator).
 class RgbdSequenceWriter {

@@ -6,6 +6,7 @@
 
 #include "base/Error.h"
 #include "base/Log.h"
+#include "io/PngIO.h"
 #include "io/RgbdSequence.h"
 #include "io/TumImport.h"
 #include "stage/Stage.h"
@@ -41,7 +42,8 @@ int main(int argc, char** argv) {
       "timestamps.txt from the depth times, fps from the median frame interval. Intrinsics: "
       "--preset (ros = 525/525/319.5/239.5, TUM's advice for its pre-registered depth; fr1, "
       "fr2, fr3 = TUM's colour calibrations, distortion not modelled), then --fx --fy --cx "
-      "--cy override single values. Resumes an interrupted run.";
+      "--cy override single values. Also writes preview.png, a contact sheet of 4 frames. "
+      "Resumes an interrupted run.";
   spec.positional("TUM_DIR", "the TUM RGB-D folder");
   spec.option("max-dt", "S", "largest rgb/depth timestamp difference of a pair, seconds", "0.02");
   spec.option("associations", "FILE", "use this associations file instead of rgb.txt + depth.txt");
@@ -89,6 +91,13 @@ int main(int argc, char** argv) {
     {
       auto step = ctx.step("convert");
       importTum(tum, writer);
+    }
+    {
+      auto step = ctx.step("preview");
+      const RgbdSequence written = RgbdSequence::open(out.partialDir());
+      const cv::Mat sheet = sequenceContactSheet(
+          written, evenlySpacedFrames(written.frameCount(), 4), "TUM " + fs::weakly_canonical(tumDir).filename().string());
+      out.write("preview.png", [&](const fs::path& tmp) { writePng(tmp, sheet); });
     }
   });
 }

@@ -4,6 +4,7 @@
 
 #include "base/Error.h"
 #include "base/Log.h"
+#include "io/PngIO.h"
 #include "io/RgbdSequence.h"
 #include "stage/Stage.h"
 #include "testscene/TestScene.h"
@@ -19,7 +20,8 @@ int main(int argc, char** argv) {
       "moving in front of a floor and a wall, adds Kinect axial depth noise "
       "sigma(z) = 0.0012 + 0.0019 (z - 0.4)^2 m (Nguyen et al. 2012) unless --no-noise, drops "
       "depth at grazing incidence, and writes camera.json, color/, depth/ (millimetres), "
-      "timestamps.txt and gt/labels/. Deterministic in --seed; resumes an interrupted run.";
+      "timestamps.txt, gt/labels/ and preview.png (a contact sheet of 4 frames). "
+      "Deterministic in --seed; resumes an interrupted run.";
   spec.option("frames", "N", "number of frames", "60");
   spec.option("width", "PX", "image width (intrinsics scale with it)", "640");
   spec.option("height", "PX", "image height", "480");
@@ -61,5 +63,12 @@ int main(int argc, char** argv) {
     std::vector<double> times(scene.frames);
     for (int i = 0; i < scene.frames; ++i) times[i] = i / scene.fps;
     writer.writeTimestamps(times);
+    {
+      auto step = ctx.step("preview");
+      const RgbdSequence written = RgbdSequence::open(out.partialDir());
+      const cv::Mat sheet = sequenceContactSheet(
+          written, evenlySpacedFrames(written.frameCount(), 4), "testscene");
+      out.write("preview.png", [&](const fs::path& tmp) { writePng(tmp, sheet); });
+    }
   });
 }
