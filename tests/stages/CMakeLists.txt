@@ -9,3 +9,6 @@ add_dependencies(test_convert_tum_cli simulcap-convert-tum simulcap-inspect)
 simulcap_test(test_stage_framework_cli SOURCES test_stage_framework_cli.cpp
               DEPS opencv_core nlohmann_json::nlohmann_json)
 add_dependencies(test_stage_framework_cli simulcap-testscene simulcap-inspect simulcap-convert-tum)
+
+simulcap_test(test_preview_cli SOURCES test_preview_cli.cpp DEPS simulcap_io simulcap_volume opencv_imgcodecs)
+add_dependencies(test_preview_cli simulcap-preview)

@@ -1,0 +1,27 @@
+#pragma once
+/// @file MeshPreview.h
+/// @brief Shaded turntable views of meshes for preview PNGs (stages, simulcap-preview).
+
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "mesh/TriMesh.h"
+
+namespace simulcap {
+
+struct MeshPreviewOptions {
+  int width = 360;   ///< pixels per view
+  int height = 480;
+  int views = 3;     ///< evenly spaced around the vertical axis; view 0 = the input camera's
+                     ///< viewing direction (meshes are in OpenCV camera coordinates, y down)
+};
+
+/// @brief Renders @p meshes (one z-buffer, mesh k drawn as layer k) side by side from
+/// @p options.views directions around the common bounding box's vertical axis. Vertex
+/// colours are used when present, else a fixed colour per mesh; Lambertian shading with a
+/// headlight. CV_8UC3 BGR, dark background. Empty meshes are skipped.
+cv::Mat renderMeshPreview(const std::vector<const TriMesh*>& meshes,
+                          const MeshPreviewOptions& options = {});
+
+}  // namespace simulcap

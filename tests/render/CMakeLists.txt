@@ -1,0 +1,1 @@
+simulcap_test(test_render SOURCES test_rasterizer.cpp DEPS simulcap_render simulcap_camera simulcap_mesh)
