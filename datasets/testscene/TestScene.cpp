@@ -88,16 +88,17 @@ TestSceneFrame renderTestSceneFrame(const TestSceneSpec& spec, int index, std::u
     for (int u = 0; u < cam.width; ++u) {
       const Vec3 dir((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
       Hit hit;
-      intersectPlane(dir, Vec3(0, 1, 0), 0.95, Vec3(0.55, 0.55, 0.5), hit, true);  // floor
-      intersectPlane(dir, Vec3(0, 0, 1), 4.0, Vec3(0.75, 0.75, 0.78), hit, false); // wall
+      intersectPlane(dir, Vec3(0, 1, 0), 0.95, Vec3(0.55, 0.55, 0.5), hit, true);   // floor
+      intersectPlane(dir, Vec3(0, 0, 1), 4.0, Vec3(0.75, 0.75, 0.78), hit, false);  // wall
       for (const Sphere& s : spheres) intersectSphere(dir, s, hit);
       const double noiseDraw = gauss(rng);  // drawn for every pixel: stable sequence
       if (!std::isfinite(hit.t)) continue;
 
       const double shade = 0.35 + 0.65 * std::max(0.0, hit.normal.dot(light));
       const Vec3 rgb = (255.0 * shade * hit.albedo).cwiseMin(255.0);
-      colorRow[u] = cv::Vec3b(static_cast<std::uint8_t>(rgb.z()), static_cast<std::uint8_t>(rgb.y()),
-                              static_cast<std::uint8_t>(rgb.x()));
+      colorRow[u] =
+          cv::Vec3b(static_cast<std::uint8_t>(rgb.z()), static_cast<std::uint8_t>(rgb.y()),
+                    static_cast<std::uint8_t>(rgb.x()));
       labelRow[u] = hit.label;
 
       const double cosIncidence = std::abs(hit.normal.dot(dir.normalized()));

@@ -13,7 +13,8 @@ namespace simulcap {
 /// and a function that writes the content to a temporary path it is given; @c has tells
 /// whether a file is already complete (for resuming).
 struct FileSink {
-  std::function<void(const std::string&, const std::function<void(const std::filesystem::path&)>&)> write;
+  std::function<void(const std::string&, const std::function<void(const std::filesystem::path&)>&)>
+      write;
   std::function<bool(const std::string&)> has;
 
   /// @brief Writes into @p dir (created if needed), one atomic file at a time.

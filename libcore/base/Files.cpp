@@ -13,8 +13,8 @@
 namespace simulcap {
 
 fs::path temporarySibling(const fs::path& path) {
-  const std::string name = "." + path.stem().string() + ".tmp" + std::to_string(::getpid()) +
-                           path.extension().string();
+  const std::string name =
+      "." + path.stem().string() + ".tmp" + std::to_string(::getpid()) + path.extension().string();
   return path.parent_path() / name;
 }
 

@@ -31,8 +31,8 @@ OrderedJson readJsonFile(const std::filesystem::path& path) {
     return OrderedJson::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/true);
   } catch (const nlohmann::json::parse_error& e) {
     const auto [line, col] = lineColumn(text, e.byte > 0 ? e.byte - 1 : 0);
-    throw InputError(path, "invalid JSON at line " + std::to_string(line) + ", column " +
-                               std::to_string(col));
+    throw InputError(
+        path, "invalid JSON at line " + std::to_string(line) + ", column " + std::to_string(col));
   }
 }
 
@@ -68,8 +68,8 @@ T jsonField(const OrderedJson& obj, const char* key, const std::filesystem::path
       return v.get<T>();
     }
   } catch (const std::exception&) {
-    throw InputError(file, std::string("field \"") + key + "\" has the wrong type (" +
-                               jsonTypeName(v) + ")");
+    throw InputError(
+        file, std::string("field \"") + key + "\" has the wrong type (" + jsonTypeName(v) + ")");
   }
 }
 

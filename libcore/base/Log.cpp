@@ -29,7 +29,9 @@ void logWarning(const std::string& message) {
 }
 
 Progress::Progress(std::string label, int total)
-    : label_(std::move(label)), total_(total), start_(std::chrono::steady_clock::now()),
+    : label_(std::move(label)),
+      total_(total),
+      start_(std::chrono::steady_clock::now()),
       lastPrint_(start_) {}
 
 Progress::~Progress() {
@@ -39,8 +41,8 @@ Progress::~Progress() {
 void Progress::setDone(int done) {
   done_ = done;
   startDone_ = done;
-  if (done > 0) logInfo(label_ + ": resuming at " + std::to_string(done) + "/" +
-                        std::to_string(total_));
+  if (done > 0)
+    logInfo(label_ + ": resuming at " + std::to_string(done) + "/" + std::to_string(total_));
 }
 
 void Progress::tick(int n) {

@@ -12,13 +12,14 @@ namespace simulcap {
 
 namespace {
 
-constexpr int kRangeSamples = 1024;  ///< table samples over [0, 3 sigma_m]
+constexpr int kRangeSamples = 1024;   ///< table samples over [0, 3 sigma_m]
 constexpr float kRangeCutoff = 3.0f;  ///< range kernel truncated beyond this many sigmas
 
 }  // namespace
 
 void bilateralFilterDepth(const cv::Mat& depth_m, cv::Mat& out, const DepthParams& params) {
-  if (depth_m.type() != CV_32FC1) throw std::invalid_argument("bilateralFilterDepth: depth must be CV_32FC1");
+  if (depth_m.type() != CV_32FC1)
+    throw std::invalid_argument("bilateralFilterDepth: depth must be CV_32FC1");
   const int r = params.bilateral_radius_px;
   if (r < 0) throw std::invalid_argument("bilateralFilterDepth: bilateral_radius_px must be >= 0");
   if (!(params.bilateral_sigma_px > 0) || !(params.bilateral_sigma_m > 0)) {

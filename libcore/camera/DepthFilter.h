@@ -4,7 +4,8 @@
 ///
 /// For every pixel p with a measurement d_p > 0, over the square window |du|, |dv| <= radius:
 ///   out(p) = sum_q ws(q - p) wr(d_q - d_p) d_q / sum_q ws(q - p) wr(d_q - d_p),
-///   ws(x) = exp(-|x|^2 / (2 sigma_px^2)),   wr(t) = exp(-t^2 / (2 sigma_m^2)) for |t| <= 3 sigma_m,
+///   ws(x) = exp(-|x|^2 / (2 sigma_px^2)),   wr(t) = exp(-t^2 / (2 sigma_m^2)) for |t| <= 3
+///   sigma_m,
 ///                                             wr(t) = 0 beyond (truncated range kernel),
 /// where only neighbours q with d_q > 0 take part. Pixels without a measurement stay 0, and a
 /// depth step larger than 3 sigma_m is not smeared at all (the far side has zero weight).

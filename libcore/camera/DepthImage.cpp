@@ -7,8 +7,10 @@
 namespace simulcap {
 
 cv::Mat depthToMetres(const cv::Mat& raw, double depth_scale, float min_m, float max_m) {
-  if (raw.type() != CV_16UC1) throw std::invalid_argument("depthToMetres: raw depth must be CV_16UC1");
-  if (!(depth_scale > 0)) throw std::invalid_argument("depthToMetres: depth_scale must be positive");
+  if (raw.type() != CV_16UC1)
+    throw std::invalid_argument("depthToMetres: raw depth must be CV_16UC1");
+  if (!(depth_scale > 0))
+    throw std::invalid_argument("depthToMetres: depth_scale must be positive");
   cv::Mat out(raw.size(), CV_32FC1);
   const float inv_scale = static_cast<float>(1.0 / depth_scale);
   for (int v = 0; v < raw.rows; ++v) {
@@ -23,8 +25,10 @@ cv::Mat depthToMetres(const cv::Mat& raw, double depth_scale, float min_m, float
 }
 
 cv::Mat depthFromMetres(const cv::Mat& metres, double depth_scale) {
-  if (metres.type() != CV_32FC1) throw std::invalid_argument("depthFromMetres: depth must be CV_32FC1");
-  if (!(depth_scale > 0)) throw std::invalid_argument("depthFromMetres: depth_scale must be positive");
+  if (metres.type() != CV_32FC1)
+    throw std::invalid_argument("depthFromMetres: depth must be CV_32FC1");
+  if (!(depth_scale > 0))
+    throw std::invalid_argument("depthFromMetres: depth_scale must be positive");
   cv::Mat out(metres.size(), CV_16UC1);
   for (int v = 0; v < metres.rows; ++v) {
     const float* src = metres.ptr<float>(v);

@@ -13,11 +13,11 @@ namespace simulcap {
 /// @brief Parameters of the depth kernels; the field names are the keys of the "depth"
 /// section of configs/default.jsonc (the defaults here are the same values).
 struct DepthParams {
-  float min_m = 0.3f;                   ///< measurements nearer than this are dropped
-  float max_m = 4.0f;                   ///< and farther than this
-  int bilateral_radius_px = 3;          ///< window half-size of the bilateral filter
-  float bilateral_sigma_px = 2.0f;      ///< spatial sigma in pixels
-  float bilateral_sigma_m = 0.02f;      ///< range sigma in metres
+  float min_m = 0.3f;                     ///< measurements nearer than this are dropped
+  float max_m = 4.0f;                     ///< and farther than this
+  int bilateral_radius_px = 3;            ///< window half-size of the bilateral filter
+  float bilateral_sigma_px = 2.0f;        ///< spatial sigma in pixels
+  float bilateral_sigma_m = 0.02f;        ///< range sigma in metres
   float normal_max_depth_jump_m = 0.05f;  ///< no normal across a larger depth step
 };
 

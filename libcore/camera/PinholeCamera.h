@@ -14,7 +14,8 @@ struct PinholeCamera {
 
   /// @brief Pixel coordinates of camera-frame point @p p (z > 0 assumed).
   Eigen::Vector2f project(const Eigen::Vector3f& p) const {
-    return {static_cast<float>(fx * p.x() / p.z() + cx), static_cast<float>(fy * p.y() / p.z() + cy)};
+    return {static_cast<float>(fx * p.x() / p.z() + cx),
+            static_cast<float>(fy * p.y() / p.z() + cy)};
   }
   /// @brief Camera-frame point at pixel (u, v) with depth @p z along the optical axis.
   Eigen::Vector3f backProject(float u, float v, float z) const {

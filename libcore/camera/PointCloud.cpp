@@ -40,7 +40,9 @@ void denseNormals(const cv::Mat& depth, const PinholeCamera& cam, float max_jump
   std::vector<float> xn(w + 2), yn(h + 2);  // index u + 1 for u in [-1, w]
   for (int u = -1; u <= w; ++u) xn[u + 1] = static_cast<float>((u - cam.cx) / cam.fx);
   for (int v = -1; v <= h; ++v) yn[v + 1] = static_cast<float>((v - cam.cy) / cam.fy);
-  auto point = [&](int u, int v, float z) { return Eigen::Vector3f(xn[u + 1] * z, yn[v + 1] * z, z); };
+  auto point = [&](int u, int v, float z) {
+    return Eigen::Vector3f(xn[u + 1] * z, yn[v + 1] * z, z);
+  };
   const float nan = std::numeric_limits<float>::quiet_NaN();
   tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
     for (int v = rows.begin(); v != rows.end(); ++v) {
@@ -79,7 +81,8 @@ void denseNormals(const cv::Mat& depth, const PinholeCamera& cam, float max_jump
 
 void depthToPointCloud(const cv::Mat& depth_m, const PinholeCamera& camera,
                        const DepthParams& params, PointCloud& out) {
-  if (depth_m.type() != CV_32FC1) throw std::invalid_argument("depthToPointCloud: depth must be CV_32FC1");
+  if (depth_m.type() != CV_32FC1)
+    throw std::invalid_argument("depthToPointCloud: depth must be CV_32FC1");
   if (depth_m.cols != camera.width || depth_m.rows != camera.height) {
     throw std::invalid_argument("depthToPointCloud: depth size differs from the camera's");
   }
@@ -94,19 +97,20 @@ void depthToPointCloud(const cv::Mat& depth_m, const PinholeCamera& camera,
   out.normals.resize(total);
   out.pixels.resize(total);
   const int w = depth_m.cols;
-  tbb::parallel_for(tbb::blocked_range<int>(0, depth_m.rows), [&](const tbb::blocked_range<int>& rows) {
-    for (int v = rows.begin(); v != rows.end(); ++v) {
-      const float* row = depth_m.ptr<float>(v);
-      std::size_t k = offset[v];
-      for (int u = 0; u < w; ++u) {
-        const std::int32_t i = v * w + u;
-        if (std::isnan(dense[i].x())) continue;
-        out.points[k] = camera.backProject(float(u), float(v), row[u]);
-        out.normals[k] = dense[i];
-        out.pixels[k++] = i;
-      }
-    }
-  });
+  tbb::parallel_for(tbb::blocked_range<int>(0, depth_m.rows),
+                    [&](const tbb::blocked_range<int>& rows) {
+                      for (int v = rows.begin(); v != rows.end(); ++v) {
+                        const float* row = depth_m.ptr<float>(v);
+                        std::size_t k = offset[v];
+                        for (int u = 0; u < w; ++u) {
+                          const std::int32_t i = v * w + u;
+                          if (std::isnan(dense[i].x())) continue;
+                          out.points[k] = camera.backProject(float(u), float(v), row[u]);
+                          out.normals[k] = dense[i];
+                          out.pixels[k++] = i;
+                        }
+                      }
+                    });
 }
 
 PointCloud depthToPointCloud(const cv::Mat& depth_m, const PinholeCamera& camera,
@@ -124,8 +128,9 @@ cv::Mat normalPreview(const cv::Mat& depth_m, const PinholeCamera& camera,
   auto* px = img.ptr<cv::Vec3b>(0);
   for (std::size_t k = 0; k < cloud.size(); ++k) {
     const Eigen::Vector3f c = 127.5f * (cloud.normals[k] + Eigen::Vector3f::Ones());
-    px[cloud.pixels[k]] = cv::Vec3b(cv::saturate_cast<uchar>(c.z()), cv::saturate_cast<uchar>(c.y()),
-                                    cv::saturate_cast<uchar>(c.x()));
+    px[cloud.pixels[k]] =
+        cv::Vec3b(cv::saturate_cast<uchar>(c.z()), cv::saturate_cast<uchar>(c.y()),
+                  cv::saturate_cast<uchar>(c.x()));
   }
   return img;
 }

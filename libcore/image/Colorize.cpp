@@ -41,11 +41,16 @@ cv::Mat colorizeDepthRaw(const cv::Mat& depth16, double depthScale, const DepthC
 
 cv::Vec3b labelColor(int value) {
   switch (value) {
-    case 0: return {0, 0, 0};        // background
-    case 1: return {40, 40, 220};    // upper cloth: red
-    case 2: return {200, 110, 30};   // lower cloth: blue
-    case 3: return {150, 190, 235};  // skin: beige
-    default: return {255, 0, 255};   // not a label: magenta
+    case 0:
+      return {0, 0, 0};  // background
+    case 1:
+      return {40, 40, 220};  // upper cloth: red
+    case 2:
+      return {200, 110, 30};  // lower cloth: blue
+    case 3:
+      return {150, 190, 235};  // skin: beige
+    default:
+      return {255, 0, 255};  // not a label: magenta
   }
 }
 

@@ -20,7 +20,8 @@ const cv::Scalar kText(255, 255, 255);
 /// @brief Draws @p text at @p origin, cut with "..." to fit @p maxWidth pixels.
 void drawText(cv::Mat& canvas, std::string text, cv::Point origin, int maxWidth) {
   int baseline = 0;
-  while (text.size() > 3 && cv::getTextSize(text, kFont, kFontScale, 1, &baseline).width > maxWidth) {
+  while (text.size() > 3 &&
+         cv::getTextSize(text, kFont, kFontScale, 1, &baseline).width > maxWidth) {
     text = text.substr(0, text.size() - 4) + "...";
   }
   cv::putText(canvas, text, origin, kFont, kFontScale, kText, 1, cv::LINE_AA);
@@ -62,7 +63,8 @@ cv::Mat composeContactSheet(const std::vector<SheetCell>& cells, const ContactSh
   if (!o.title.empty()) drawText(sheet, o.title, {o.padding, 13}, sheet.cols - 2 * o.padding);
 
   for (int i = 0; i < n; ++i) {
-    const cv::Point corner(o.padding + (i % columns) * cellW, top + o.padding + (i / columns) * cellH);
+    const cv::Point corner(o.padding + (i % columns) * cellW,
+                           top + o.padding + (i / columns) * cellH);
     const cv::Rect box(corner, cv::Size(o.thumbWidth, o.thumbHeight));
     if (cells[i].image.empty()) {
       sheet(box).setTo(kEmptyCell);

@@ -20,10 +20,10 @@ struct SheetCell {
 
 struct ContactSheetOptions {
   int columns = 4;
-  int thumbWidth = 160;   ///< cell image area, pixels; images keep their aspect ratio
+  int thumbWidth = 160;  ///< cell image area, pixels; images keep their aspect ratio
   int thumbHeight = 120;
   int padding = 4;
-  std::string title;      ///< optional line at the top
+  std::string title;  ///< optional line at the top
 };
 
 /// @brief Lays out @p cells row by row (CV_8UC3 BGR, dark grey background, white text).

@@ -44,7 +44,8 @@ std::string describe(const cv::Mat& m) {
 cv::Mat readDepthPng(const std::filesystem::path& path) {
   cv::Mat img = readPngChecked(path);
   if (img.depth() != CV_16U || img.channels() != 1) {
-    throw InputError(path, "depth must be a 16-bit single-channel PNG (found " + describe(img) + ")");
+    throw InputError(path,
+                     "depth must be a 16-bit single-channel PNG (found " + describe(img) + ")");
   }
   return img;
 }
@@ -62,14 +63,15 @@ cv::Mat readColorPng(const std::filesystem::path& path) {
 cv::Mat readLabelPng(const std::filesystem::path& path) {
   cv::Mat img = readPngChecked(path);
   if (img.depth() != CV_8U || img.channels() != 1) {
-    throw InputError(path, "labels must be an 8-bit single-channel PNG (found " + describe(img) + ")");
+    throw InputError(path,
+                     "labels must be an 8-bit single-channel PNG (found " + describe(img) + ")");
   }
   return img;
 }
 
 void writePng(const std::filesystem::path& path, const cv::Mat& image) {
-  const bool ok8 = image.depth() == CV_8U && (image.channels() == 1 || image.channels() == 3 ||
-                                              image.channels() == 4);
+  const bool ok8 = image.depth() == CV_8U &&
+                   (image.channels() == 1 || image.channels() == 3 || image.channels() == 4);
   const bool ok16 = image.depth() == CV_16U && image.channels() == 1;
   if (!ok8 && !ok16) throw std::invalid_argument("writePng: unsupported image type");
   writeFileAtomic(path, [&](const std::filesystem::path& tmp) {

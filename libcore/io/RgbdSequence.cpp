@@ -4,9 +4,9 @@
 #include <charconv>
 #include <cmath>
 #include <cstdarg>
+#include <cstdio>
 #include <limits>
 #include <map>
-#include <cstdio>
 #include <set>
 #include <sstream>
 
@@ -36,8 +36,7 @@ std::string gtMeshFile(int frame, const std::string& part) {
 
 namespace {
 
-const char* const kCameraKeys[] = {"width", "height", "fx", "fy", "cx", "cy", "depth_scale",
-                                   "fps"};
+const char* const kCameraKeys[] = {"width", "height", "fx", "fy", "cx", "cy", "depth_scale", "fps"};
 constexpr const char* kTransformKey = "T_main_from_cam";
 
 std::string sizeText(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
@@ -80,12 +79,13 @@ int countFrames(const fs::path& dir, const std::string& ext, bool directories = 
     if (!directories && entry.path().extension() != ext) continue;
     const int n = frameNumber(entry.path(), ext);
     if (n < 0) {
-      throw InputError(entry.path(), std::string("is not named like a frame (expected %06d") +
-                                         ext + ", e.g. " + frameFileName(0, ext) + ")");
+      throw InputError(entry.path(), std::string("is not named like a frame (expected %06d") + ext +
+                                         ", e.g. " + frameFileName(0, ext) + ")");
     }
     frames.push_back(n);
   }
-  if (frames.empty()) throw InputError(dir, "holds no frames (expected " + frameFileName(0, ext) + ")");
+  if (frames.empty())
+    throw InputError(dir, "holds no frames (expected " + frameFileName(0, ext) + ")");
   std::sort(frames.begin(), frames.end());
   for (int k = 0; k < static_cast<int>(frames.size()); ++k) {
     if (frames[k] != k) {
@@ -110,33 +110,36 @@ void requireFrames(const fs::path& dir, int expected, const std::string& ext,
                          " frames, this folder " + std::to_string(n) + ")");
   }
   if (n > expected) {
-    throw InputError(dir / frameFileName(expected, ext),
-                     "extra frame (" + against + " has only " + std::to_string(expected) +
-                         " frames)");
+    throw InputError(dir / frameFileName(expected, ext), "extra frame (" + against + " has only " +
+                                                             std::to_string(expected) + " frames)");
   }
 }
 
 Eigen::Matrix4d parseTransform(const OrderedJson& j, const fs::path& file) {
   const auto values = jsonField<std::vector<double>>(j, kTransformKey, file);
   if (values.size() != 16) {
-    throw InputError(file, std::string(kTransformKey) + " must hold 16 numbers (row-major 4x4), found " +
+    throw InputError(file, std::string(kTransformKey) +
+                               " must hold 16 numbers (row-major 4x4), found " +
                                std::to_string(values.size()));
   }
   Eigen::Matrix4d T;
   for (int r = 0; r < 4; ++r) {
     for (int c = 0; c < 4; ++c) T(r, c) = values[4 * r + c];
   }
-  if (!T.allFinite()) throw InputError(file, std::string(kTransformKey) + " has non-finite numbers");
+  if (!T.allFinite())
+    throw InputError(file, std::string(kTransformKey) + " has non-finite numbers");
   const Eigen::RowVector4d lastRow(0, 0, 0, 1);
   if ((T.row(3) - lastRow).cwiseAbs().maxCoeff() > 1e-6) {
-    throw InputError(file, std::string(kTransformKey) + " is not a rigid transform: its last row must be 0 0 0 1");
+    throw InputError(file, std::string(kTransformKey) +
+                               " is not a rigid transform: its last row must be 0 0 0 1");
   }
   const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
   const double orthoError = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
   if (orthoError > 1e-4 || R.determinant() < 0) {
     std::ostringstream msg;
     msg << kTransformKey << " is not a rigid transform: its rotation is not orthonormal with "
-        << "determinant +1 (max |R^T R - I| = " << orthoError << ", det = " << R.determinant() << ")";
+        << "determinant +1 (max |R^T R - I| = " << orthoError << ", det = " << R.determinant()
+        << ")";
     throw InputError(file, msg.str());
   }
   return T;
@@ -158,8 +161,9 @@ std::vector<double> readTimestamps(const fs::path& file, int frames) {
                                  ": expected one time in seconds, found \"" + text + "\"");
     }
     if (!t.empty() && !(v > t.back())) {
-      throw InputError(file, "line " + std::to_string(lineNo) + ": time " + text +
-                                 " is not after the previous one (times must be strictly increasing)");
+      throw InputError(file,
+                       "line " + std::to_string(lineNo) + ": time " + text +
+                           " is not after the previous one (times must be strictly increasing)");
     }
     t.push_back(v);
   }
@@ -181,8 +185,8 @@ std::optional<FrameRange> parseRange(const OrderedJson& j, const char* key, int 
   if (r.first < 0 || r.first >= r.end || r.end > frames) {
     throw InputError(file, std::string("\"") + key + "\" = [" + std::to_string(r.first) + ", " +
                                std::to_string(r.end) + ") is not a range within the " +
-                               std::to_string(frames) + " frames (need 0 <= first < end <= " +
-                               std::to_string(frames) + ")");
+                               std::to_string(frames) +
+                               " frames (need 0 <= first < end <= " + std::to_string(frames) + ")");
   }
   return r;
 }
@@ -200,8 +204,8 @@ std::vector<std::array<Eigen::Vector3d, 24>> readJoints(const fs::path& file, in
     names->push_back(n.get<std::string>());
   }
   if (names->size() != 24) {
-    throw InputError(file, "\"names\" must list the 24 SMPL joints, found " +
-                               std::to_string(names->size()));
+    throw InputError(
+        file, "\"names\" must list the 24 SMPL joints, found " + std::to_string(names->size()));
   }
   std::set<std::string> unique(names->begin(), names->end());
   if (unique.size() != names->size() || unique.count("")) {
@@ -213,7 +217,8 @@ std::vector<std::array<Eigen::Vector3d, 24>> readJoints(const fs::path& file, in
   const OrderedJson& fr = j["frames"];
   if (static_cast<int>(fr.size()) != frames) {
     throw InputError(file, "\"frames\" has " + std::to_string(fr.size()) +
-                               " entries but the sequence has " + std::to_string(frames) + " frames");
+                               " entries but the sequence has " + std::to_string(frames) +
+                               " frames");
   }
   std::vector<std::array<Eigen::Vector3d, 24>> out(frames);
   for (int f = 0; f < frames; ++f) {
@@ -426,7 +431,8 @@ RgbdSequence RgbdSequence::open(const fs::path& dir) {
     if (fs::exists(g / "mesh")) {
       requireFrames(g / "mesh", n, "", "the sequence", /*directories=*/true);
       for (int i = 0; i < n; ++i) {
-        for (const char* part : kGtMeshParts) requireFile(seq.gtMeshPath(i, part), "ground-truth mesh");
+        for (const char* part : kGtMeshParts)
+          requireFile(seq.gtMeshPath(i, part), "ground-truth mesh");
       }
       seq.gt_.meshes = true;
     }
@@ -462,7 +468,9 @@ fs::path RgbdSequence::gtMeshPath(int frame, const std::string& part) const {
   return dir() / rgbd_layout::gtMeshFile(frame, part);
 }
 
-fs::path RgbdSequence::gtLabelPath(int frame) const { return dir() / rgbd_layout::gtLabelFile(frame); }
+fs::path RgbdSequence::gtLabelPath(int frame) const {
+  return dir() / rgbd_layout::gtLabelFile(frame);
+}
 
 cv::Mat RgbdSequence::readGtLabels(int frame) const {
   main_.checkFrame(frame);
@@ -561,7 +569,8 @@ std::vector<int> evenlySpacedFrames(int frames, int count) {
   }
   if (count == 1) return {0};
   for (int k = 0; k < count; ++k) {
-    const int i = static_cast<int>(std::lround(static_cast<double>(k) * (frames - 1) / (count - 1)));
+    const int i =
+        static_cast<int>(std::lround(static_cast<double>(k) * (frames - 1) / (count - 1)));
     if (out.empty() || out.back() != i) out.push_back(i);
   }
   return out;
@@ -612,11 +621,12 @@ std::string sequenceSummary(const RgbdSequence& seq, const SequenceStats& stats)
     for (int i = 1; i < n; ++i) dt.push_back(seq.frameInterval(i));
     std::sort(dt.begin(), dt.end());
     const double median = dt.empty() ? 1.0 / c.fps : dt[dt.size() / 2];
-    s += format("timestamps: %.6f .. %.6f s (%.3f s long), frame interval %.4f .. %.4f s, median %.4f s (%.2f Hz)\n",
-                seq.timestamps().front(), seq.timestamps().back(),
-                seq.timestamps().back() - seq.timestamps().front(),
-                dt.empty() ? median : dt.front(), dt.empty() ? median : dt.back(), median,
-                1.0 / median);
+    s += format(
+        "timestamps: %.6f .. %.6f s (%.3f s long), frame interval %.4f .. %.4f s, median %.4f s "
+        "(%.2f Hz)\n",
+        seq.timestamps().front(), seq.timestamps().back(),
+        seq.timestamps().back() - seq.timestamps().front(), dt.empty() ? median : dt.front(),
+        dt.empty() ? median : dt.back(), median, 1.0 / median);
   } else {
     s += "timestamps: none (constant frame rate from fps)\n";
   }
@@ -662,7 +672,8 @@ cv::Mat sequenceContactSheet(const RgbdSequence& seq, const std::vector<int>& fr
   for (const int i : frames) {
     const std::string f = frameFileName(i, "");
     cells.push_back({seq.readColor(i), f + " colour"});
-    cells.push_back({colorizeDepthRaw(seq.readDepth(i), seq.camera().depthScale, range), f + " depth"});
+    cells.push_back(
+        {colorizeDepthRaw(seq.readDepth(i), seq.camera().depthScale, range), f + " depth"});
     columns = 2;
     if (seq.groundTruth().labels) {
       cells.push_back({colorizeLabels(seq.readGtLabels(i)), f + " gt labels", true});
@@ -676,9 +687,9 @@ cv::Mat sequenceContactSheet(const RgbdSequence& seq, const std::vector<int>& fr
   }
   ContactSheetOptions options;
   options.columns = columns;
-  options.title = format("%s  depth %.1f-%.1f m",
-                         (title.empty() ? displayName(seq.dir()) : title).c_str(),
-                         range.nearM, range.farM);
+  options.title =
+      format("%s  depth %.1f-%.1f m", (title.empty() ? displayName(seq.dir()) : title).c_str(),
+             range.nearM, range.farM);
   return composeContactSheet(cells, options);
 }
 
@@ -703,8 +714,10 @@ bool RgbdSequenceWriter::hasFrame(int frame) const {
 void RgbdSequenceWriter::writeFrame(int frame, const cv::Mat& color, const cv::Mat& depth) {
   checkImage(color, CV_8UC3, camera_, "colour");
   checkImage(depth, CV_16UC1, camera_, "depth");
-  sink_.write(rgbd_layout::colorFile(frame), [&](const fs::path& tmp) { imwriteOrThrow(tmp, color); });
-  sink_.write(rgbd_layout::depthFile(frame), [&](const fs::path& tmp) { imwriteOrThrow(tmp, depth); });
+  sink_.write(rgbd_layout::colorFile(frame),
+              [&](const fs::path& tmp) { imwriteOrThrow(tmp, color); });
+  sink_.write(rgbd_layout::depthFile(frame),
+              [&](const fs::path& tmp) { imwriteOrThrow(tmp, depth); });
 }
 
 void RgbdSequenceWriter::writeTimestamps(const std::vector<double>& seconds) {
@@ -741,20 +754,24 @@ void RgbdSequenceWriter::writeReferenceFrame(const std::string& name, int frame,
   const auto it = std::find_if(references_.begin(), references_.end(),
                                [&](const auto& r) { return r.first == name; });
   if (it == references_.end()) {
-    throw std::invalid_argument("RgbdSequenceWriter: write the camera of reference " + name + " first");
+    throw std::invalid_argument("RgbdSequenceWriter: write the camera of reference " + name +
+                                " first");
   }
   const std::string base = rgbd_layout::referenceDir(name) + "/";
   checkImage(depth, CV_16UC1, it->second, "reference depth");
-  sink_.write(base + rgbd_layout::depthFile(frame), [&](const fs::path& tmp) { imwriteOrThrow(tmp, depth); });
+  sink_.write(base + rgbd_layout::depthFile(frame),
+              [&](const fs::path& tmp) { imwriteOrThrow(tmp, depth); });
   if (!color.empty()) {
     checkImage(color, CV_8UC3, it->second, "reference colour");
-    sink_.write(base + rgbd_layout::colorFile(frame), [&](const fs::path& tmp) { imwriteOrThrow(tmp, color); });
+    sink_.write(base + rgbd_layout::colorFile(frame),
+                [&](const fs::path& tmp) { imwriteOrThrow(tmp, color); });
   }
 }
 
 void RgbdSequenceWriter::writeGtLabels(int frame, const cv::Mat& labels) {
   checkImage(labels, CV_8UC1, camera_, "labels");
-  sink_.write(rgbd_layout::gtLabelFile(frame), [&](const fs::path& tmp) { imwriteOrThrow(tmp, labels); });
+  sink_.write(rgbd_layout::gtLabelFile(frame),
+              [&](const fs::path& tmp) { imwriteOrThrow(tmp, labels); });
 }
 
 void RgbdSequenceWriter::writeGtJoints(const std::vector<std::string>& names,

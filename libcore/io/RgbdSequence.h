@@ -59,18 +59,23 @@ namespace rgbd_layout {
 inline constexpr const char* kCamera = "camera.json";
 inline constexpr const char* kTimestamps = "timestamps.txt";
 inline constexpr const char* kSequence = "sequence.json";
-std::string depthFile(int frame);                                  ///< "depth/000012.png"
-std::string colorFile(int frame);                                  ///< "color/000012.png"
-std::string referenceDir(const std::string& name);                 ///< "reference/<name>"
-std::string gtLabelFile(int frame);                                ///< "gt/labels/000012.png"
-std::string gtMeshFile(int frame, const std::string& part);        ///< "gt/mesh/000012/body.ply"
+std::string depthFile(int frame);                            ///< "depth/000012.png"
+std::string colorFile(int frame);                            ///< "color/000012.png"
+std::string referenceDir(const std::string& name);           ///< "reference/<name>"
+std::string gtLabelFile(int frame);                          ///< "gt/labels/000012.png"
+std::string gtMeshFile(int frame, const std::string& part);  ///< "gt/mesh/000012/body.ply"
 }  // namespace rgbd_layout
 
 /// @brief Ground-truth mesh parts stored per frame under gt/mesh/%06d/.
 inline const std::array<const char*, 3> kGtMeshParts = {"body", "upper", "lower"};
 
 /// @brief Ground-truth label values in gt/labels/*.png.
-enum GtLabel : unsigned char { kLabelBackground = 0, kLabelUpper = 1, kLabelLower = 2, kLabelSkin = 3 };
+enum GtLabel : unsigned char {
+  kLabelBackground = 0,
+  kLabelUpper = 1,
+  kLabelLower = 2,
+  kLabelSkin = 3
+};
 
 /// @brief A camera's frames inside a sequence: the main camera or one reference camera.
 class RgbdStream {
@@ -96,8 +101,7 @@ class RgbdStream {
   friend class RgbdSequence;
   /// @brief Reads camera.json and counts depth/ (and color/) frames; @p expectedFrames < 0
   /// accepts any count.
-  static RgbdStream open(const fs::path& dir, std::string name, bool reference,
-                         int expectedFrames);
+  static RgbdStream open(const fs::path& dir, std::string name, bool reference, int expectedFrames);
   void checkFrame(int frame) const;
   std::string name_;
   fs::path dir_;
@@ -108,9 +112,9 @@ class RgbdStream {
 
 /// @brief Depth statistics of one camera over all frames.
 struct DepthStats {
-  double minM = 0;            ///< smallest valid depth, metres
-  double maxM = 0;            ///< largest valid depth, metres
-  double validFraction = 0;   ///< valid pixels / all pixels
+  double minM = 0;                   ///< smallest valid depth, metres
+  double maxM = 0;                   ///< largest valid depth, metres
+  double validFraction = 0;          ///< valid pixels / all pixels
   double minFrameValidFraction = 0;  ///< of the worst frame
   int minFrameValidIndex = 0;
 };
@@ -118,7 +122,7 @@ struct DepthStats {
 /// @brief What validateFull() measured.
 struct SequenceStats {
   DepthStats main;
-  std::vector<DepthStats> references;  ///< in references() order
+  std::vector<DepthStats> references;      ///< in references() order
   std::array<long long, 4> labelPixels{};  ///< gt label histogram (when labels exist)
 };
 

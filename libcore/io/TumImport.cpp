@@ -81,8 +81,8 @@ std::vector<TumEntry> readTumList(const fs::path& file) {
   std::vector<TumEntry> entries;
   for (const auto& [lineNo, f] : readFields(file)) {
     if (f.size() != 2) {
-      throw InputError(file, "line " + std::to_string(lineNo) +
-                                 ": expected \"timestamp filename\"");
+      throw InputError(file,
+                       "line " + std::to_string(lineNo) + ": expected \"timestamp filename\"");
     }
     entries.push_back({parseTime(f[0], file, lineNo), f[1]});
   }
@@ -90,8 +90,8 @@ std::vector<TumEntry> readTumList(const fs::path& file) {
                    [](const TumEntry& a, const TumEntry& b) { return a.time < b.time; });
   for (std::size_t i = 1; i < entries.size(); ++i) {
     if (entries[i].time == entries[i - 1].time) {
-      throw InputError(file, entries[i - 1].file + " and " + entries[i].file +
-                                 " have the same timestamp");
+      throw InputError(
+          file, entries[i - 1].file + " and " + entries[i].file + " have the same timestamp");
     }
   }
   return entries;
@@ -191,7 +191,8 @@ double tumFrameRate(const TumFolder& tum) {
   std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(mid), dt.end());
   double median = dt[mid];
   if (dt.size() % 2 == 0) {
-    median = 0.5 * (median + *std::max_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(mid)));
+    median = 0.5 * (median +
+                    *std::max_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(mid)));
   }
   return 1.0 / median;
 }
@@ -215,18 +216,19 @@ int importTum(const TumFolder& tum, RgbdSequenceWriter& writer) {
     const cv::Mat depth = readDepthPng(depthPath);
     if (depth.cols != k.width || depth.rows != k.height) {
       throw InputError(depthPath, "depth is " + std::to_string(depth.cols) + "x" +
-                                      std::to_string(depth.rows) + " but the first depth image is " +
-                                      std::to_string(k.width) + "x" + std::to_string(k.height));
+                                      std::to_string(depth.rows) +
+                                      " but the first depth image is " + std::to_string(k.width) +
+                                      "x" + std::to_string(k.height));
     }
     if (cv::countNonZero(depth) == 0) {
       throw InputError(depthPath, "no valid depth pixel (all zero); remove its line to skip it");
     }
     const cv::Mat color = readColorPng(colorPath);
     if (color.size() != depth.size()) {
-      throw InputError(colorPath, "colour/depth size mismatch: colour is " +
-                                      std::to_string(color.cols) + "x" + std::to_string(color.rows) +
-                                      ", depth (" + tum.frames[i].depthFile + ") is " +
-                                      std::to_string(depth.cols) + "x" + std::to_string(depth.rows));
+      throw InputError(colorPath,
+                       "colour/depth size mismatch: colour is " + std::to_string(color.cols) + "x" +
+                           std::to_string(color.rows) + ", depth (" + tum.frames[i].depthFile +
+                           ") is " + std::to_string(depth.cols) + "x" + std::to_string(depth.rows));
     }
     writer.writeFrame(i, color, depth);
     ++written;

@@ -28,8 +28,8 @@ std::string validateMesh(const TriMesh& mesh) {
     const Vec3i& f = mesh.faces[i];
     for (int k = 0; k < 3; ++k) {
       if (f[k] < 0 || f[k] >= n) {
-        return "face " + std::to_string(i) + " refers to vertex " + std::to_string(f[k]) +
-               " of " + std::to_string(n);
+        return "face " + std::to_string(i) + " refers to vertex " + std::to_string(f[k]) + " of " +
+               std::to_string(n);
       }
     }
   }

@@ -12,7 +12,7 @@ namespace {
 
 /// @brief Fallback colour of mesh k without vertex colours (BGR): grey, red, blue, ...
 Eigen::Vector3f paletteColor(int k) {
-  static const Eigen::Vector3f kPalette[] = {{200, 200, 200}, {60, 60, 220}, {220, 120, 60},
+  static const Eigen::Vector3f kPalette[] = {{200, 200, 200}, {60, 60, 220},  {220, 120, 60},
                                              {90, 200, 90},   {60, 200, 220}, {200, 90, 200}};
   return kPalette[k % 6];
 }
@@ -43,7 +43,8 @@ cv::Mat renderMeshPreview(const std::vector<const TriMesh*>& meshes,
   cam.cy = (options.height - 1) / 2.0;
   // Distance at which the bounding sphere fits in 90% of the smaller image side.
   const float distance =
-      static_cast<float>(radius * cam.fx / (0.45 * std::min(options.width, options.height))) + radius;
+      static_cast<float>(radius * cam.fx / (0.45 * std::min(options.width, options.height))) +
+      radius;
 
   Rasterizer raster(cam);
   for (int view = 0; view < views; ++view) {

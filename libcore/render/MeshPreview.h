@@ -11,10 +11,10 @@
 namespace simulcap {
 
 struct MeshPreviewOptions {
-  int width = 360;   ///< pixels per view
+  int width = 360;  ///< pixels per view
   int height = 480;
-  int views = 3;     ///< evenly spaced around the vertical axis; view 0 = the input camera's
-                     ///< viewing direction (meshes are in OpenCV camera coordinates, y down)
+  int views = 3;  ///< evenly spaced around the vertical axis; view 0 = the input camera's
+                  ///< viewing direction (meshes are in OpenCV camera coordinates, y down)
 };
 
 /// @brief Renders @p meshes (one z-buffer, mesh k drawn as layer k) side by side from

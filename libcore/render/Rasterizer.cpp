@@ -10,13 +10,17 @@ namespace simulcap {
 
 namespace {
 
-constexpr int kSubBits = 8;                    ///< fixed point: 1/256 pixel
+constexpr int kSubBits = 8;  ///< fixed point: 1/256 pixel
 constexpr std::int32_t kSub = 1 << kSubBits;
-constexpr double kGuardPx = 524288.0;          ///< 2^19: |x * 256| < 2^27, E products < 2^57
+constexpr double kGuardPx = 524288.0;  ///< 2^19: |x * 256| < 2^27, E products < 2^57
 
 /// ceil(a / 256) and floor(a / 256) for signed a (no reliance on arithmetic shifts).
-inline std::int32_t ceilSub(std::int32_t a) { return a >= 0 ? (a + kSub - 1) / kSub : -((-a) / kSub); }
-inline std::int32_t floorSub(std::int32_t a) { return a >= 0 ? a / kSub : -((-a + kSub - 1) / kSub); }
+inline std::int32_t ceilSub(std::int32_t a) {
+  return a >= 0 ? (a + kSub - 1) / kSub : -((-a) / kSub);
+}
+inline std::int32_t floorSub(std::int32_t a) {
+  return a >= 0 ? a / kSub : -((-a + kSub - 1) / kSub);
+}
 
 /// Barycentric rows of an unclipped triangle: vertex k of the face is e_k.
 const Eigen::Vector3f kIdentityRows[3] = {Eigen::Vector3f::UnitX(), Eigen::Vector3f::UnitY(),
@@ -29,12 +33,17 @@ cv::Mat copyToMat(const void* data, int w, int h, int type) {
 }  // namespace
 
 cv::Mat RasterBuffers::depthMat() const { return copyToMat(depth.data(), width, height, CV_32FC1); }
-cv::Mat RasterBuffers::faceIdMat() const { return copyToMat(face_id.data(), width, height, CV_32SC1); }
-cv::Mat RasterBuffers::layerIdMat() const { return copyToMat(layer_id.data(), width, height, CV_32SC1); }
+cv::Mat RasterBuffers::faceIdMat() const {
+  return copyToMat(face_id.data(), width, height, CV_32SC1);
+}
+cv::Mat RasterBuffers::layerIdMat() const {
+  return copyToMat(layer_id.data(), width, height, CV_32SC1);
+}
 
 Rasterizer::Rasterizer(const PinholeCamera& camera, const RasterOptions& options)
     : camera_(camera), options_(options) {
-  if (*camera.problem()) throw std::invalid_argument(std::string("Rasterizer: ") + camera.problem());
+  if (*camera.problem())
+    throw std::invalid_argument(std::string("Rasterizer: ") + camera.problem());
   const std::size_t n = static_cast<std::size_t>(camera.width) * camera.height;
   buffers_.width = camera.width;
   buffers_.height = camera.height;
@@ -198,7 +207,7 @@ void Rasterizer::rasterTriangle(const ScreenVertex* in, const Eigen::Vector3f* i
   // functions (see below), so the inner loop runs over covered pixels only and needs no
   // coverage branch.
   const bool columns = (py1 - py0) > (px1 - px0);
-  const int len = columns ? py1 - py0 : px1 - px0;       // span length - 1
+  const int len = columns ? py1 - py0 : px1 - px0;  // span length - 1
   const int outer_count = columns ? px1 - px0 : py1 - py0;
   const std::ptrdiff_t inner_stride = columns ? w : 1, outer_stride = columns ? 1 : w;
   const std::int64_t* step_in = columns ? step_y : step_x;

@@ -108,8 +108,8 @@ class Rasterizer {
     std::uint8_t state = 0;     ///< 0 in front of the near plane, 1 behind, 2 beyond guard
   };
 
-  void rasterTriangle(const ScreenVertex* sv, const Eigen::Vector3f* bary_rows,
-                      std::int32_t face, std::int32_t layer);
+  void rasterTriangle(const ScreenVertex* sv, const Eigen::Vector3f* bary_rows, std::int32_t face,
+                      std::int32_t layer);
   void drawClipped(const Vec3f* cam, std::int32_t face, std::int32_t layer);
   bool projectVertex(const Vec3f& p, ScreenVertex& out) const;
 

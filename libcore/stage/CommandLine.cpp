@@ -32,11 +32,12 @@ CommandSpec& CommandSpec::flag(std::string n, std::string help) {
 
 namespace {
 
-const char* const kCommonNames[] = {"output", "config", "set",   "threads",      "seed",
-                                    "verbose", "quiet", "help", "print-config"};
+const char* const kCommonNames[] = {"output",  "config", "set",  "threads",     "seed",
+                                    "verbose", "quiet",  "help", "print-config"};
 
 bool isCommon(const std::string& name) {
-  return std::find(std::begin(kCommonNames), std::end(kCommonNames), name) != std::end(kCommonNames);
+  return std::find(std::begin(kCommonNames), std::end(kCommonNames), name) !=
+         std::end(kCommonNames);
 }
 
 const CommandSpec::Option* findOption(const CommandSpec& spec, const std::string& name) {

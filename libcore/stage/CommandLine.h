@@ -26,12 +26,12 @@ struct CommandSpec {
     std::string help;
   };
 
-  std::string name;           ///< stage name: executable is simulcap-<name>
-  std::string summary;        ///< one line
-  std::string description;    ///< paragraphs shown by --help
+  std::string name;         ///< stage name: executable is simulcap-<name>
+  std::string summary;      ///< one line
+  std::string description;  ///< paragraphs shown by --help
   std::vector<Positional> positionals;
   std::vector<Option> options;
-  bool writesOutput = true;   ///< adds the required --output DIR
+  bool writesOutput = true;                 ///< adds the required --output DIR
   std::vector<std::string> configSections;  ///< parts of the config this stage uses
 
   CommandSpec& positional(std::string meta, std::string help);

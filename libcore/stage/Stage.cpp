@@ -29,8 +29,8 @@ StageOutput& StageContext::openOutput(const std::vector<std::pair<std::string, f
     paths.push_back(p);
   }
   id.options = args_.recorded();
-  id.config = spec_.configSections.empty() ? OrderedJson::object()
-                                           : config_.sections(spec_.configSections);
+  id.config =
+      spec_.configSections.empty() ? OrderedJson::object() : config_.sections(spec_.configSections);
   id.seed = seed_;
   output_ = std::make_unique<StageOutput>(args_.value("output"), std::move(id), paths);
   return *output_;
@@ -54,9 +54,8 @@ int runStage(int argc, char** argv, const CommandSpec& rawSpec,
     for (const auto& file : args.values("config")) config.overlayFile(file);
     for (const auto& assignment : args.values("set")) config.set(assignment);
     if (args.given("print-config")) {
-      const OrderedJson shown = spec.configSections.empty()
-                                    ? config.tree()
-                                    : config.sections(spec.configSections);
+      const OrderedJson shown =
+          spec.configSections.empty() ? config.tree() : config.sections(spec.configSections);
       std::cout << shown.dump(2) << "\n";
       return kExitOk;
     }

@@ -42,7 +42,10 @@ class StageContext {
  private:
   friend int runStage(int, char**, const CommandSpec&, const std::function<void(StageContext&)>&);
   StageContext(CommandSpec spec, Arguments args, Config config, int seed, int threads)
-      : spec_(std::move(spec)), args_(std::move(args)), config_(std::move(config)), seed_(seed),
+      : spec_(std::move(spec)),
+        args_(std::move(args)),
+        config_(std::move(config)),
+        seed_(seed),
         threads_(threads) {}
   CommandSpec spec_;
   Arguments args_;

@@ -71,8 +71,9 @@ void StageOutput::checkTarget(const fs::path& finalDir, const std::vector<fs::pa
   }
   if (fs::is_directory(finalDir) && !fs::is_empty(finalDir) &&
       !fs::exists(finalDir / "stage.json")) {
-    throw InputError(finalDir, "exists and is not a stage artifact (no stage.json); "
-                               "refusing to replace it");
+    throw InputError(finalDir,
+                     "exists and is not a stage artifact (no stage.json); "
+                     "refusing to replace it");
   }
   const fs::path parent = out.parent_path();
   if (!fs::is_directory(parent)) {
@@ -84,7 +85,8 @@ void StageOutput::checkTarget(const fs::path& finalDir, const std::vector<fs::pa
 
 StageOutput::StageOutput(fs::path finalDir, Identity identity,
                          const std::vector<fs::path>& inputPaths)
-    : final_(std::move(finalDir)), identity_(std::move(identity)),
+    : final_(std::move(finalDir)),
+      identity_(std::move(identity)),
       start_(std::chrono::steady_clock::now()) {
   checkTarget(final_, inputPaths);
   partial_ = final_;
@@ -178,10 +180,18 @@ void StageOutput::commit(int threads) {
 
   if (fs::exists(final_)) {
     // Swap the finished folder with the previous artifact in one step, then drop the old.
-    if (::renameat2(AT_FDCWD, partial_.c_str(), AT_FDCWD, final_.c_str(), RENAME_EXCHANGE) != 0) {
-      throw std::runtime_error("cannot replace " + final_.string() + ": rename failed");
+    if (::renameat2(AT_FDCWD, partial_.c_str(), AT_FDCWD, final_.c_str(), RENAME_EXCHANGE) == 0) {
+      fs::remove_all(partial_);  // now holds the previous artifact
+    } else {
+      // File systems without RENAME_EXCHANGE: move the old artifact aside first (a reader
+      // may briefly see no folder, never a mixed one).
+      fs::path old = final_;
+      old += ".old";
+      fs::remove_all(old);
+      fs::rename(final_, old);
+      fs::rename(partial_, final_);
+      fs::remove_all(old);
     }
-    fs::remove_all(partial_);
   } else {
     fs::rename(partial_, final_);
   }
@@ -198,8 +208,8 @@ ScopedStep::ScopedStep(StageOutput* out, std::string name)
 
 ScopedStep::~ScopedStep() {
   if (out_) {
-    out_->addStepTime(name_,
-                      std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count());
+    out_->addStepTime(
+        name_, std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count());
   }
 }
 

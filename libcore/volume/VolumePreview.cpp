@@ -14,7 +14,8 @@ cv::Vec3b diverging(float t) {  // t in [-1, 1]
   t = std::clamp(t, -1.0f, 1.0f);
   const float a = 1.0f - std::abs(t);
   const float r = t > 0 ? 1.0f : a, b = t < 0 ? 1.0f : a, g = a;
-  return cv::Vec3b(static_cast<uchar>(255 * b), static_cast<uchar>(255 * g), static_cast<uchar>(255 * r));
+  return cv::Vec3b(static_cast<uchar>(255 * b), static_cast<uchar>(255 * g),
+                   static_cast<uchar>(255 * r));
 }
 
 }  // namespace

@@ -77,7 +77,8 @@ int main(int argc, char** argv) {
     }
     intrinsics.width = size.width;
     intrinsics.height = size.height;
-    if (const std::string p = intrinsics.problem(); !p.empty()) throw UsageError("intrinsics: " + p);
+    if (const std::string p = intrinsics.problem(); !p.empty())
+      throw UsageError("intrinsics: " + p);
 
     CameraInfo camera;
     camera.intrinsics = intrinsics;
@@ -95,8 +96,9 @@ int main(int argc, char** argv) {
     {
       auto step = ctx.step("preview");
       const RgbdSequence written = RgbdSequence::open(out.partialDir());
-      const cv::Mat sheet = sequenceContactSheet(
-          written, evenlySpacedFrames(written.frameCount(), 4), "TUM " + fs::weakly_canonical(tumDir).filename().string());
+      const cv::Mat sheet =
+          sequenceContactSheet(written, evenlySpacedFrames(written.frameCount(), 4),
+                               "TUM " + fs::weakly_canonical(tumDir).filename().string());
       out.write("preview.png", [&](const fs::path& tmp) { writePng(tmp, sheet); });
     }
   });

@@ -17,7 +17,8 @@ namespace {
 /// @brief Rejects a sheet path that could not be written or would land in the input.
 void checkSheetPath(const fs::path& sheet, const fs::path& sequence) {
   if (fs::is_directory(sheet)) throw InputError(sheet, "--sheet path is a directory, not a file");
-  if (sheet.extension() != ".png") throw UsageError("--sheet must name a .png file: " + sheet.string());
+  if (sheet.extension() != ".png")
+    throw UsageError("--sheet must name a .png file: " + sheet.string());
   const fs::path s = fs::weakly_canonical(fs::absolute(sheet));
   const fs::path q = fs::weakly_canonical(fs::absolute(sequence));
   const auto [qEnd, sIt] = std::mismatch(q.begin(), q.end(), s.begin(), s.end());
@@ -57,7 +58,8 @@ int main(int argc, char** argv) {
 
     if (sheet) {
       const fs::path path = ctx.args().value("sheet");
-      const cv::Mat image = sequenceContactSheet(seq, evenlySpacedFrames(seq.frameCount(), sheetFrames));
+      const cv::Mat image =
+          sequenceContactSheet(seq, evenlySpacedFrames(seq.frameCount(), sheetFrames));
       if (!path.parent_path().empty()) fs::create_directories(path.parent_path());
       writePng(path, image);
       std::cout << "contact sheet: " << path.string() << "\n";

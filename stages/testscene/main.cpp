@@ -55,7 +55,8 @@ int main(int argc, char** argv) {
         progress.tick();
         continue;
       }
-      const TestSceneFrame f = renderTestSceneFrame(scene, i, static_cast<std::uint32_t>(ctx.seed()));
+      const TestSceneFrame f =
+          renderTestSceneFrame(scene, i, static_cast<std::uint32_t>(ctx.seed()));
       writer.writeGtLabels(i, f.labels);
       writer.writeFrame(i, f.color, f.depthMm);
       progress.tick();
@@ -66,8 +67,8 @@ int main(int argc, char** argv) {
     {
       auto step = ctx.step("preview");
       const RgbdSequence written = RgbdSequence::open(out.partialDir());
-      const cv::Mat sheet = sequenceContactSheet(
-          written, evenlySpacedFrames(written.frameCount(), 4), "testscene");
+      const cv::Mat sheet =
+          sequenceContactSheet(written, evenlySpacedFrames(written.frameCount(), 4), "testscene");
       out.write("preview.png", [&](const fs::path& tmp) { writePng(tmp, sheet); });
     }
   });

@@ -22,8 +22,8 @@ Arguments parse(std::vector<const char*> argv) {
 }
 
 TEST(CommandLine, ParsesOptionsFlagsAndPositionals) {
-  const Arguments a = parse({"seq", "--output", "out", "--frames=7", "--dry-run", "--set", "a.b=1",
-                             "--set", "c=2"});
+  const Arguments a = parse(
+      {"seq", "--output", "out", "--frames=7", "--dry-run", "--set", "a.b=1", "--set", "c=2"});
   EXPECT_EQ(a.positional(0), "seq");
   EXPECT_EQ(a.value("output"), "out");
   EXPECT_EQ(a.intValue("frames"), 7);
@@ -42,10 +42,10 @@ TEST(CommandLine, Defaults) {
 
 TEST(CommandLine, Errors) {
   EXPECT_THROW(parse({"seq", "--output", "o", "--nope"}), UsageError);
-  EXPECT_THROW(parse({"seq"}), UsageError);                       // --output required
-  EXPECT_THROW(parse({"--output", "o"}), UsageError);             // positional missing
-  EXPECT_THROW(parse({"a", "b", "--output", "o"}), UsageError);   // one too many
-  EXPECT_THROW(parse({"seq", "--output"}), UsageError);           // value missing
+  EXPECT_THROW(parse({"seq"}), UsageError);                      // --output required
+  EXPECT_THROW(parse({"--output", "o"}), UsageError);            // positional missing
+  EXPECT_THROW(parse({"a", "b", "--output", "o"}), UsageError);  // one too many
+  EXPECT_THROW(parse({"seq", "--output"}), UsageError);          // value missing
   EXPECT_THROW(parse({"seq", "--output", "o", "--dry-run=1"}), UsageError);
   EXPECT_THROW(parse({"seq", "--output", "o", "--frames", "1", "--frames", "2"}), UsageError);
   EXPECT_THROW(parse({"seq", "--output", "o", "--frames", "x"}).intValue("frames"), UsageError);
@@ -56,14 +56,15 @@ TEST(CommandLine, HelpNeedsNothingElseAndListsOptions) {
   EXPECT_TRUE(a.given("help"));
   const std::string h = helpText(demoSpec());
   for (const char* s : {"usage: simulcap-demo", "SEQ_DIR", "--frames N", "[default: 10]",
-                        "--config FILE", "--set KEY=VALUE", "--threads N", "--seed N",
-                        "--verbose", "--quiet", "--output DIR", "exit codes"}) {
+                        "--config FILE", "--set KEY=VALUE", "--threads N", "--seed N", "--verbose",
+                        "--quiet", "--output DIR", "exit codes"}) {
     EXPECT_NE(h.find(s), std::string::npos) << s;
   }
 }
 
 TEST(CommandLine, RecordedOmitsCosmeticOptions) {
-  const auto r = parse({"seq", "--output", "o", "--threads", "2", "--quiet", "--frames", "3"}).recorded();
+  const auto r =
+      parse({"seq", "--output", "o", "--threads", "2", "--quiet", "--frames", "3"}).recorded();
   EXPECT_EQ(r.count("threads"), 0u);
   EXPECT_EQ(r.count("quiet"), 0u);
   EXPECT_EQ(r.count("output"), 0u);

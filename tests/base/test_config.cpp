@@ -36,7 +36,8 @@ TEST(Config, DefaultsAndDottedGet) {
 TEST(Config, OverlayChangesKnownKeys) {
   test::TempDir tmp;
   Config c = makeDefaults(tmp);
-  writeTextAtomic(tmp / "hard.jsonc", R"({ "cloth": { "material": "hard", "damping": {"value": 0.2} } })");
+  writeTextAtomic(tmp / "hard.jsonc",
+                  R"({ "cloth": { "material": "hard", "damping": {"value": 0.2} } })");
   c.overlayFile(tmp / "hard.jsonc");
   EXPECT_EQ(c.get<std::string>("cloth.material"), "hard");
   EXPECT_DOUBLE_EQ(c.get<double>("cloth.damping.value"), 0.2);
@@ -62,11 +63,11 @@ TEST(Config, UnknownKeyNamesKeyAndFile) {
 TEST(Config, WrongTypeRejected) {
   test::TempDir tmp;
   Config c = makeDefaults(tmp);
-  EXPECT_THROW(c.set("cloth.steps=1.5"), InputError);      // integer key
-  EXPECT_THROW(c.set("cloth.dt=\"fast\""), InputError);    // number key
-  EXPECT_THROW(c.set("cloth.damping=3"), InputError);      // section
-  EXPECT_THROW(c.set("cloth.material=[1]"), InputError);   // string key
-  c.set("fit.gamma=200");                                  // integer is a number
+  EXPECT_THROW(c.set("cloth.steps=1.5"), InputError);     // integer key
+  EXPECT_THROW(c.set("cloth.dt=\"fast\""), InputError);   // number key
+  EXPECT_THROW(c.set("cloth.damping=3"), InputError);     // section
+  EXPECT_THROW(c.set("cloth.material=[1]"), InputError);  // string key
+  c.set("fit.gamma=200");                                 // integer is a number
   EXPECT_DOUBLE_EQ(c.get<double>("fit.gamma"), 200.0);
 }
 

@@ -59,6 +59,22 @@ TEST(StageOutput, ResumesOnlyTheSameRun) {
   }
 }
 
+TEST(StageOutput, CheckpointsSurviveAKillAndVanishOnCommit) {
+  test::TempDir tmp;
+  const fs::path dir = tmp / "track";
+  {
+    StageOutput out(dir, identity(), {});
+    writeTextAtomic(out.checkpointDir() / "state.json", "{\"next_frame\": 3}");
+    out.writeText("frames/000002.txt", "pose");
+  }  // killed: no commit
+  StageOutput again(dir, identity(), {});
+  ASSERT_TRUE(again.resumed());
+  EXPECT_EQ(readTextFile(again.checkpointDir() / "state.json"), "{\"next_frame\": 3}");
+  again.commit(1);
+  EXPECT_FALSE(fs::exists(dir / ".checkpoint"));
+  EXPECT_TRUE(fs::exists(dir / "frames/000002.txt"));
+}
+
 TEST(StageOutput, ReplacesPreviousArtifact) {
   test::TempDir tmp;
   const fs::path dir = tmp / "out";

@@ -80,7 +80,11 @@ void BM_DepthToPointCloud(benchmark::State& state) {
 
 BENCHMARK(BM_Rasterize20k)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Rasterize20kCulled)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_BilateralFilterDepth)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BilateralFilterDepth)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DepthToPointCloud)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

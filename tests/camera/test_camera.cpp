@@ -7,8 +7,8 @@
 #include "camera/PointCloud.h"
 
 #include <gtest/gtest.h>
-#include <opencv2/core.hpp>
 #include <tbb/global_control.h>
+#include <opencv2/core.hpp>
 
 #include <cmath>
 #include <cstdint>
@@ -75,7 +75,8 @@ TEST(DepthImage, MetresToRawRoundsAndClamps) {
 
 TEST(DepthImage, RawRoundTripIsExact) {
   cv::Mat raw(1, 3701, CV_16UC1);
-  for (int i = 0; i < raw.cols; ++i) raw.at<std::uint16_t>(0, i) = static_cast<std::uint16_t>(300 + i);
+  for (int i = 0; i < raw.cols; ++i)
+    raw.at<std::uint16_t>(0, i) = static_cast<std::uint16_t>(300 + i);
   for (double scale : {1000.0, 5000.0}) {
     const cv::Mat back = depthFromMetres(depthToMetres(raw, scale, 0.0f, 100.0f), scale);
     EXPECT_EQ(cv::countNonZero(back != raw), 0) << scale;
@@ -102,9 +103,9 @@ TEST(PointCloud, NoNormalAcrossDepthJumpsAndHoles) {
   // Left half a fronto-parallel plane at 1 m, right half at 1.5 m (a 0.5 m step).
   cv::Mat depth(cam.height, cam.width, CV_32FC1, cv::Scalar(1.0f));
   depth(cv::Rect(cam.width / 2, 0, cam.width / 2, cam.height)).setTo(1.5f);
-  depth.at<float>(10, 10) = 0.0f;                                  // a hole
-  depth(cv::Rect(0, 30, cam.width, 1)).setTo(0.0f);                // a missing row...
-  depth.at<float>(30, 5) = 1.0f;                                   // ...with one lonely pixel
+  depth.at<float>(10, 10) = 0.0f;                    // a hole
+  depth(cv::Rect(0, 30, cam.width, 1)).setTo(0.0f);  // a missing row...
+  depth.at<float>(30, 5) = 1.0f;                     // ...with one lonely pixel
   DepthParams params;
   params.normal_max_depth_jump_m = 0.05f;
   const PointCloud cloud = depthToPointCloud(depth, cam, params);

@@ -12,7 +12,8 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
-#include "../base/TempDir.h"
+#include "Expect.h"
+#include "TempDir.h"
 #include "base/Error.h"
 #include "io/ExrIO.h"
 #include "io/GlbIO.h"
@@ -22,38 +23,15 @@
 namespace simulcap {
 namespace {
 
+using test::expectInputError;
+using test::readBytes;
 using test::TempDir;
+using test::writeBytes;
 namespace fs = std::filesystem;
-
-void writeBytes(const fs::path& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out << bytes;
-}
-
-std::string readBytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
 
 /// @brief Copies the first @p keep bytes of @p from to @p to.
 void truncateCopy(const fs::path& from, const fs::path& to, std::size_t keep) {
   writeBytes(to, readBytes(from).substr(0, keep));
-}
-
-/// @brief Runs @p f, expects an InputError whose message names @p file and contains
-/// @p problem, and returns the message.
-template <class F>
-std::string expectInputError(F&& f, const fs::path& file, const std::string& problem = "") {
-  try {
-    f();
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find(file.string()), std::string::npos) << what;
-    EXPECT_NE(what.find(problem), std::string::npos) << what;
-    return what;
-  }
-  ADD_FAILURE() << "no InputError for " << file;
-  return {};
 }
 
 bool sameBits(const cv::Mat& a, const cv::Mat& b) {

@@ -86,7 +86,8 @@ class SequenceTest : public ::testing::Test {
     std::vector<std::string> names;
     for (int k = 0; k < 24; ++k) names.push_back("joint" + std::to_string(k));
     for (int i = 0; i < kFrames; ++i) {
-      for (int k = 0; k < 24; ++k) joints[i][k] = Eigen::Vector3d(0.01 * k, -0.1 * i, 2.0 + 1e-7 * k);
+      for (int k = 0; k < 24; ++k)
+        joints[i][k] = Eigen::Vector3d(0.01 * k, -0.1 * i, 2.0 + 1e-7 * k);
     }
     w.writeGtJoints(names, joints);
     for (int i = 0; i < kFrames; ++i) {
@@ -112,7 +113,8 @@ class SequenceTest : public ::testing::Test {
       ADD_FAILURE() << "no InputError; expected " << file << ": " << problem;
     } catch (const InputError& e) {
       const std::string f = e.file().string();
-      EXPECT_TRUE(f.size() >= file.size() && f.compare(f.size() - file.size(), file.size(), file) == 0)
+      EXPECT_TRUE(f.size() >= file.size() &&
+                  f.compare(f.size() - file.size(), file.size(), file) == 0)
           << "file " << f << " does not end with " << file << " (" << e.what() << ")";
       EXPECT_NE(e.problem().find(problem), std::string::npos)
           << "problem \"" << e.problem() << "\" lacks \"" << problem << "\"";
@@ -129,7 +131,8 @@ class SequenceTest : public ::testing::Test {
 };
 
 bool equal(const cv::Mat& a, const cv::Mat& b) {
-  return a.size() == b.size() && a.type() == b.type() && cv::countNonZero(a.reshape(1) != b.reshape(1)) == 0;
+  return a.size() == b.size() && a.type() == b.type() &&
+         cv::countNonZero(a.reshape(1) != b.reshape(1)) == 0;
 }
 
 // ---------------------------------------------------------------------------------------
@@ -246,7 +249,8 @@ TEST_F(SequenceTest, MissingFolderOrCamera) {
 
 TEST_F(SequenceTest, CameraJsonErrors) {
   writeSequence(false);
-  const std::string base = R"("width": 64, "height": 48, "fx": 60, "fy": 60, "cx": 31.5, "cy": 23.5, )";
+  const std::string base =
+      R"("width": 64, "height": 48, "fx": 60, "fy": 60, "cx": 31.5, "cy": 23.5, )";
   writeText("camera.json", "{" + base + R"("depth_scale": 1000})");
   expectOpenError("camera.json", "missing field \"fps\"");
   writeText("camera.json", "{" + base + R"("depth_scale": 1000, "fps": 30, "k1": 0.1})");
@@ -255,9 +259,14 @@ TEST_F(SequenceTest, CameraJsonErrors) {
   expectOpenError("camera.json", "depth_scale must be positive");
   writeText("camera.json", "{" + base + R"("depth_scale": 1000, "fps": "30"})");
   expectOpenError("camera.json", "\"fps\" has the wrong type");
-  writeText("camera.json", R"({"width": 64, "height": 48, "fx": 0, "fy": 60, "cx": 31.5, "cy": 23.5, "depth_scale": 1000, "fps": 30})");
+  writeText(
+      "camera.json",
+      R"({"width": 64, "height": 48, "fx": 0, "fy": 60, "cx": 31.5, "cy": 23.5, "depth_scale": 1000, "fps": 30})");
   expectOpenError("camera.json", "fx and fy must be positive");
-  writeText("camera.json", "{" + base + R"("depth_scale": 1000, "fps": 30, "T_main_from_cam": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]})");
+  writeText(
+      "camera.json",
+      "{" + base +
+          R"("depth_scale": 1000, "fps": 30, "T_main_from_cam": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]})");
   expectOpenError("camera.json", "not the main camera");
   writeText("camera.json", "{" + base + "\"depth_scale\": 1000,");
   expectOpenError("camera.json", "invalid JSON");
@@ -323,7 +332,8 @@ TEST_F(SequenceTest, SequenceJsonRangeErrors) {
 
 TEST_F(SequenceTest, ReferenceTransformErrors) {
   writeSequence();
-  const std::string cam = R"("width": 64, "height": 48, "fx": 60, "fy": 60, "cx": 31.5, "cy": 23.5, "depth_scale": 1000, "fps": 30)";
+  const std::string cam =
+      R"("width": 64, "height": 48, "fx": 60, "fy": 60, "cx": 31.5, "cy": 23.5, "depth_scale": 1000, "fps": 30)";
   const std::string file = "reference/back/camera.json";
   writeText(file, "{" + cam + "}");
   expectOpenError(file, "missing field \"T_main_from_cam\"");
@@ -333,9 +343,11 @@ TEST_F(SequenceTest, ReferenceTransformErrors) {
   expectOpenError(file, "last row must be 0 0 0 1");
   writeText(file, "{" + cam + R"(, "T_main_from_cam": [2,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1])" + "}");
   expectOpenError(file, "not orthonormal");
-  writeText(file, "{" + cam + R"(, "T_main_from_cam": [-1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1])" + "}");
+  writeText(file,
+            "{" + cam + R"(, "T_main_from_cam": [-1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1])" + "}");
   expectOpenError(file, "determinant +1");
-  writeText(file, "{" + cam + R"(, "T_main_from_cam": [0,-1,0,0.5, 1,0,0,0, 0,0,1,3, 0,0,0,1])" + "}");
+  writeText(file,
+            "{" + cam + R"(, "T_main_from_cam": [0,-1,0,0.5, 1,0,0,0, 0,0,1,3, 0,0,0,1])" + "}");
   EXPECT_EQ(RgbdSequence::open(dir_).references().size(), 1u);
 }
 
@@ -404,7 +416,8 @@ TEST_F(SequenceTest, EightBitDepth) {
 
 TEST_F(SequenceTest, ColourDepthSizeMismatch) {
   writeSequence(false);
-  cv::imwrite(p("color/000001.png").string(), cv::Mat(kH / 2, kW / 2, CV_8UC3, cv::Scalar(1, 2, 3)));
+  cv::imwrite(p("color/000001.png").string(),
+              cv::Mat(kH / 2, kW / 2, CV_8UC3, cv::Scalar(1, 2, 3)));
   expectValidateError("color/000001.png", "colour/depth size mismatch");
 }
 
@@ -453,8 +466,10 @@ TEST(SequenceHelpers, EvenlySpacedFrames) {
 }
 
 TEST_F(SequenceTest, TumListAndAssociation) {
-  writeText("rgb.txt", "# color images\n# timestamp filename\n2.0 rgb/2.png\n1.0 rgb/1.png\n3.5 rgb/3.png\n");
-  writeText("depth.txt", "1.01 depth/1.png\n1.995 depth/2a.png\n2.012 depth/2b.png\n3.0 depth/3.png\n");
+  writeText("rgb.txt",
+            "# color images\n# timestamp filename\n2.0 rgb/2.png\n1.0 rgb/1.png\n3.5 rgb/3.png\n");
+  writeText("depth.txt",
+            "1.01 depth/1.png\n1.995 depth/2a.png\n2.012 depth/2b.png\n3.0 depth/3.png\n");
   const auto rgb = readTumList(p("rgb.txt"));
   ASSERT_EQ(rgb.size(), 3u);
   EXPECT_EQ(rgb[0].file, "rgb/1.png");  // sorted by time

@@ -62,7 +62,7 @@ TEST(Rasterizer, SphereMatchesAnalyticDepth) {
   // exceeds the analytic one by at most ~ r (1 - cos rho) / cos(gamma) (first order).
   const double pi = 3.14159265358979323846;
   const double rho = 0.5 * std::hypot(pi / rings, 2 * pi / segments);
-  const float gap = float(r * (1 - std::cos(rho)));          // 2.4e-4 m here
+  const float gap = float(r * (1 - std::cos(rho)));  // 2.4e-4 m here
   const float snap = 1e-4f;  // vertices snapped to 1/256 px, float depth: << this
   int checked = 0;
   for (int v = 0; v < cam.height; ++v) {
@@ -78,7 +78,8 @@ TEST(Rasterizer, SphereMatchesAnalyticDepth) {
         return true;
       };
       float t_outer = 0, t_inner = 0;
-      const bool outer = hit(r + 1e-4f, t_outer), inner = hit(float(r * std::cos(rho)) - 1e-4f, t_inner);
+      const bool outer = hit(r + 1e-4f, t_outer),
+                 inner = hit(float(r * std::cos(rho)) - 1e-4f, t_inner);
       if (buf.face_id[i] >= 0) {
         EXPECT_TRUE(outer) << "pixel " << u << "," << v << " drawn outside the sphere";
       } else {
@@ -147,7 +148,8 @@ PinholeCamera squareCamera() {
 }
 
 /// Renders every face of @p mesh on its own and counts how often each pixel is drawn.
-std::vector<int> drawCounts(const PinholeCamera& cam, const TriMesh& mesh, const RasterOptions& opt = {}) {
+std::vector<int> drawCounts(const PinholeCamera& cam, const TriMesh& mesh,
+                            const RasterOptions& opt = {}) {
   Rasterizer rasterizer(cam, opt);
   std::vector<int> count(std::size_t(cam.width) * cam.height, 0);
   for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
@@ -252,7 +254,8 @@ TEST(Rasterizer, NearPlaneClipsTriangles) {
   const PinholeCamera cam = testCamera();
   // The plane z = 1 - 0.75 y spans z from 2.5 (top) to -0.5 (bottom), crossing the
   // near plane z = 1 along the image's middle row band.
-  const TriMesh plane = quadMesh(Vec3f(-3, -2, 2.5f), Vec3f(-3, 2, -0.5f), Vec3f(3, 2, -0.5f), Vec3f(3, -2, 2.5f));
+  const TriMesh plane =
+      quadMesh(Vec3f(-3, -2, 2.5f), Vec3f(-3, 2, -0.5f), Vec3f(3, 2, -0.5f), Vec3f(3, -2, 2.5f));
   RasterOptions opt;
   opt.near_m = 1.0f;
   Rasterizer rasterizer(cam, opt);
@@ -270,8 +273,9 @@ TEST(Rasterizer, NearPlaneClipsTriangles) {
         ASSERT_GE(buf.face_id[i], 0) << u << "," << v;
         EXPECT_NEAR(buf.depth[i], z, 1e-4f);
         // The clipped sub-triangles' barycentrics still refer to the original face.
-        EXPECT_LT((baryPoint(buf, plane, i) - cam.backProject(float(u), float(v), buf.depth[i])).norm(),
-                  snapTolerance(cam, z));
+        EXPECT_LT(
+            (baryPoint(buf, plane, i) - cam.backProject(float(u), float(v), buf.depth[i])).norm(),
+            snapTolerance(cam, z));
         ++far_side;
       }
     }

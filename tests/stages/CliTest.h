@@ -40,8 +40,9 @@ class CliTest : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    tmp_ = fs::path(::testing::TempDir()) / ("simulcap_cli_" + std::string(info->test_suite_name()) +
-                                            "_" + info->name() + "_" + std::to_string(::getpid()));
+    tmp_ =
+        fs::path(::testing::TempDir()) / ("simulcap_cli_" + std::string(info->test_suite_name()) +
+                                          "_" + info->name() + "_" + std::to_string(::getpid()));
     fs::remove_all(tmp_);
     fs::create_directories(tmp_);
   }
@@ -81,12 +82,13 @@ class CliTest : public ::testing::Test {
 };
 
 /// @brief Expects exit code 2 and a message naming @p file and containing @p problem.
-#define EXPECT_BAD_INPUT(result, file, problem)                                        \
-  do {                                                                                 \
-    const auto& r_ = (result);                                                         \
-    EXPECT_EQ(r_.code, 2) << r_.err;                                                   \
+#define EXPECT_BAD_INPUT(result, file, problem)                                                  \
+  do {                                                                                           \
+    const auto& r_ = (result);                                                                   \
+    EXPECT_EQ(r_.code, 2) << r_.err;                                                             \
     EXPECT_NE(r_.err.find(file), std::string::npos) << "no \"" << (file) << "\" in: " << r_.err; \
-    EXPECT_NE(r_.err.find(problem), std::string::npos) << "no \"" << (problem) << "\" in: " << r_.err; \
+    EXPECT_NE(r_.err.find(problem), std::string::npos)                                           \
+        << "no \"" << (problem) << "\" in: " << r_.err;                                          \
   } while (0)
 
 }  // namespace simulcap::test

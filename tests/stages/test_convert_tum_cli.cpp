@@ -33,7 +33,8 @@ class ConvertTumCli : public CliTest {
   static cv::Mat depth(int i) {
     cv::Mat d(kH, kW, CV_16UC1);
     for (int y = 0; y < kH; ++y) {
-      for (int x = 0; x < kW; ++x) d.at<uint16_t>(y, x) = (x + y) % 7 == 0 ? 0 : 5000 + 37 * x + 11 * y + i;
+      for (int x = 0; x < kW; ++x)
+        d.at<uint16_t>(y, x) = (x + y) % 7 == 0 ? 0 : 5000 + 37 * x + 11 * y + i;
     }
     return d;
   }
@@ -44,11 +45,14 @@ class ConvertTumCli : public CliTest {
   void makeTum() {
     fs::create_directories(tum() / "rgb");
     fs::create_directories(tum() / "depth");
-    std::string rgbTxt = "# color images\n# file: 'rgbd_dataset_freiburg1_tiny.bag'\n# timestamp filename\n";
-    std::string depthTxt = "# depth maps\n# file: 'rgbd_dataset_freiburg1_tiny.bag'\n# timestamp filename\n";
+    std::string rgbTxt =
+        "# color images\n# file: 'rgbd_dataset_freiburg1_tiny.bag'\n# timestamp filename\n";
+    std::string depthTxt =
+        "# depth maps\n# file: 'rgbd_dataset_freiburg1_tiny.bag'\n# timestamp filename\n";
     for (int i = 0; i <= kFrames; ++i) {
       const std::string tr = stamp(depthTime(i) + 0.004);
-      cv::imwrite((tum() / "rgb" / (tr + ".png")).string(), cv::Mat(kH, kW, CV_8UC3, cv::Scalar(i * 30, 60, 90)));
+      cv::imwrite((tum() / "rgb" / (tr + ".png")).string(),
+                  cv::Mat(kH, kW, CV_8UC3, cv::Scalar(i * 30, 60, 90)));
       rgbTxt += tr + " rgb/" + tr + ".png\n";
       if (i == kFrames) break;
       const std::string td = stamp(depthTime(i));
@@ -127,8 +131,8 @@ TEST_F(ConvertTumCli, IntrinsicsOptions) {
   EXPECT_NE(camera.find("\"fy\": 539.2"), std::string::npos) << camera;
   EXPECT_NE(camera.find("\"cx\": 320.1"), std::string::npos) << camera;
 
-  const RunResult bad = run("convert-tum", {tum().string(), "--output", (tmp_ / "b").string(),
-                                            "--preset", "fr9"});
+  const RunResult bad =
+      run("convert-tum", {tum().string(), "--output", (tmp_ / "b").string(), "--preset", "fr9"});
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("--preset"), std::string::npos) << bad.err;
   EXPECT_FALSE(fs::exists(tmp_ / "b"));
@@ -136,7 +140,8 @@ TEST_F(ConvertTumCli, IntrinsicsOptions) {
 
 TEST_F(ConvertTumCli, MaxDtControlsAssociation) {
   makeTum();
-  const RunResult r = run("convert-tum", {tum().string(), "--output", out().string(), "--max-dt", "0.003"});
+  const RunResult r =
+      run("convert-tum", {tum().string(), "--output", out().string(), "--max-dt", "0.003"});
   EXPECT_BAD_INPUT(r, "depth.txt", "no colour/depth pair");
   EXPECT_FALSE(fs::exists(out()));
 }
@@ -146,7 +151,8 @@ TEST_F(ConvertTumCli, UsesAssociationsFile) {
   // associate.py output, depth first: columns are recognised by their folders.
   std::string assoc;
   for (int i : {4, 0, 2}) {
-    assoc += stamp(depthTime(i)) + " " + depthFile(i) + " " + stamp(depthTime(i) + 0.004) + " " + rgbFile(i) + "\n";
+    assoc += stamp(depthTime(i)) + " " + depthFile(i) + " " + stamp(depthTime(i) + 0.004) + " " +
+             rgbFile(i) + "\n";
   }
   writeAll(tum() / "associations.txt", assoc);
   const RunResult r = run("convert-tum", {tum().string(), "--output", out().string()});
@@ -196,7 +202,8 @@ TEST_F(ConvertTumCli, BadDepthImageLeavesNothing) {
 
 TEST_F(ConvertTumCli, ResumedRunEqualsUninterruptedRun) {
   makeTum();
-  const RunResult whole = run("convert-tum", {tum().string(), "--output", (tmp_ / "whole").string()});
+  const RunResult whole =
+      run("convert-tum", {tum().string(), "--output", (tmp_ / "whole").string()});
   ASSERT_EQ(whole.code, 0) << whole.err;
 
   const RunResult killed = run("convert-tum", {tum().string(), "--output", out().string()},

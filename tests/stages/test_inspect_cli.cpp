@@ -29,7 +29,8 @@ const char* const kCamera = R"({
 
 std::string referenceCamera(const std::string& transform) {
   return R"({"width": 64, "height": 48, "fx": 58, "fy": 58, "cx": 31.5, "cy": 23.5,
-             "depth_scale": 1000, "fps": 30, "T_main_from_cam": )" + transform + "}";
+             "depth_scale": 1000, "fps": 30, "T_main_from_cam": )" +
+         transform + "}";
 }
 
 const char* const kBehind = "[-1, 0, 0, 0,  0, 1, 0, 0,  0, 0, -1, 4.0,  0, 0, 0, 1]";
@@ -72,7 +73,8 @@ class InspectCli : public CliTest {
       labels(cv::Rect(25, 5, 10, 5)).setTo(3);
       cv::imwrite((seq() / "gt/labels" / frameName(i)).string(), labels);
       for (const char* part : {"body", "upper", "lower"}) {
-        writeAll(seq() / "gt/mesh" / frameName(i).substr(0, 6) / (std::string(part) + ".ply"), "ply\n");
+        writeAll(seq() / "gt/mesh" / frameName(i).substr(0, 6) / (std::string(part) + ".ply"),
+                 "ply\n");
       }
       frames += i ? ",[" : "[";
       for (int k = 0; k < 24; ++k) frames += (k ? "," : "") + std::string("[0.1, -0.2, 2.5]");
@@ -120,7 +122,7 @@ TEST_F(InspectCli, AcceptsFullSequenceAndWritesSheet) {
   const cv::Mat image = cv::imread(sheet.string(), cv::IMREAD_UNCHANGED);
   ASSERT_FALSE(image.empty());
   EXPECT_EQ(image.type(), CV_8UC3);
-  EXPECT_GT(image.cols, 4 * 160);  // colour, depth, labels, reference depth
+  EXPECT_GT(image.cols, 4 * 160);     // colour, depth, labels, reference depth
   EXPECT_EQ(listing(seq()), before);  // nothing written into the input
 }
 
@@ -145,8 +147,10 @@ TEST_F(InspectCli, EightBitDepth) {
 
 TEST_F(InspectCli, ColourDepthSizeMismatch) {
   makeSequence();
-  cv::imwrite((seq() / "color" / frameName(2)).string(), cv::Mat(24, 32, CV_8UC3, cv::Scalar(1, 2, 3)));
-  EXPECT_BAD_INPUT(run("inspect", {seq().string()}), "color/000002.png", "colour/depth size mismatch");
+  cv::imwrite((seq() / "color" / frameName(2)).string(),
+              cv::Mat(24, 32, CV_8UC3, cv::Scalar(1, 2, 3)));
+  EXPECT_BAD_INPUT(run("inspect", {seq().string()}), "color/000002.png",
+                   "colour/depth size mismatch");
 }
 
 TEST_F(InspectCli, MissingFrameInTheMiddle) {
@@ -159,7 +163,8 @@ TEST_F(InspectCli, MissingFrameInTheMiddle) {
 TEST_F(InspectCli, BadSequenceRange) {
   makeSequence();
   writeAll(seq() / "sequence.json", R"({"turnaround": [0, 3], "performance": [3, 9]})");
-  EXPECT_BAD_INPUT(run("inspect", {seq().string()}), "seq/sequence.json", "\"performance\" = [3, 9)");
+  EXPECT_BAD_INPUT(run("inspect", {seq().string()}), "seq/sequence.json",
+                   "\"performance\" = [3, 9)");
   writeAll(seq() / "sequence.json", R"({"turnaround": [3, 1]})");
   EXPECT_BAD_INPUT(run("inspect", {seq().string()}), "seq/sequence.json", "not a range");
 }
@@ -168,9 +173,11 @@ TEST_F(InspectCli, BadTransform) {
   makeSequence(true);
   const fs::path cam = seq() / "reference/back/camera.json";
   writeAll(cam, referenceCamera("[1, 0, 0, 0,  0, 1, 0, 0,  0, 0, 1, 0,  0, 0, 0, 2]"));
-  EXPECT_BAD_INPUT(run("inspect", {seq().string()}), "reference/back/camera.json", "last row must be 0 0 0 1");
+  EXPECT_BAD_INPUT(run("inspect", {seq().string()}), "reference/back/camera.json",
+                   "last row must be 0 0 0 1");
   writeAll(cam, referenceCamera("[1, 0.5, 0, 0,  0, 1, 0, 0,  0, 0, 1, 0,  0, 0, 0, 1]"));
-  EXPECT_BAD_INPUT(run("inspect", {seq().string()}), "reference/back/camera.json", "not orthonormal");
+  EXPECT_BAD_INPUT(run("inspect", {seq().string()}), "reference/back/camera.json",
+                   "not orthonormal");
   writeAll(cam, referenceCamera("[1, 0, 0, 0]"));
   EXPECT_BAD_INPUT(run("inspect", {seq().string()}), "reference/back/camera.json", "16 numbers");
 }

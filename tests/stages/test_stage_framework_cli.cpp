@@ -8,8 +8,8 @@
 namespace simulcap::test {
 namespace {
 
-const std::vector<std::string> kSmallScene = {"--frames", "6", "--width", "64", "--height", "48",
-                                              "--quiet"};
+const std::vector<std::string> kSmallScene = {"--frames", "6",  "--width", "64",
+                                              "--height", "48", "--quiet"};
 
 std::vector<std::string> sceneArgs(const fs::path& out, std::vector<std::string> extra = {}) {
   std::vector<std::string> a = kSmallScene;
@@ -98,7 +98,8 @@ TEST_F(StageFramework, UnknownConfigKeysAreRejectedBeforeWriting) {
   const RunResult bySet = run("testscene", sceneArgs(tmp_ / "out", {"--set", "depth.nope=1"}));
   EXPECT_BAD_INPUT(bySet, "--set depth.nope", "unknown config key \"depth.nope\"");
 
-  writeAll(tmp_ / "overlay.jsonc", "// typo\n{ \"depth\": { \"max_m\": 3.0, \"bilateral_sigma\": 1 } }\n");
+  writeAll(tmp_ / "overlay.jsonc",
+           "// typo\n{ \"depth\": { \"max_m\": 3.0, \"bilateral_sigma\": 1 } }\n");
   const RunResult byFile =
       run("testscene", sceneArgs(tmp_ / "out", {"--config", (tmp_ / "overlay.jsonc").string()}));
   EXPECT_BAD_INPUT(byFile, "overlay.jsonc", "depth.bilateral_sigma");
@@ -152,7 +153,8 @@ TEST_F(StageFramework, MakePipelineRunsOnlyWhatIsStale) {
   EXPECT_TRUE(fs::exists(tmp_ / "run/inspect/sheet.png"));
 
   ASSERT_EQ(sh(make, out), 0) << out;
-  EXPECT_EQ(out.find("simulcap-inspect"), std::string::npos) << "re-ran although nothing changed:\n" << out;
+  EXPECT_EQ(out.find("simulcap-inspect"), std::string::npos) << "re-ran although nothing changed:\n"
+                                                             << out;
 
   ASSERT_EQ(sh(make + " SET=depth.max_m=3.5", out), 0) << out;  // other flags: stale
   EXPECT_NE(out.find("simulcap-inspect"), std::string::npos) << out;

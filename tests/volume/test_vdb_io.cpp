@@ -7,38 +7,19 @@
 #include <fstream>
 #include <string>
 
-#include "../base/TempDir.h"
+#include "Expect.h"
+#include "TempDir.h"
 #include "base/Error.h"
 #include "volume/VdbIO.h"
 
 namespace simulcap {
 namespace {
 
+using test::expectInputError;
+using test::readBytes;
 using test::TempDir;
+using test::writeBytes;
 namespace fs = std::filesystem;
-
-std::string readBytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
-void writeBytes(const fs::path& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out << bytes;
-}
-
-template <class F>
-void expectInputError(F&& f, const fs::path& file, const std::string& problem = "") {
-  try {
-    f();
-  } catch (const InputError& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find(file.string()), std::string::npos) << what;
-    EXPECT_NE(what.find(problem), std::string::npos) << what;
-    return;
-  }
-  ADD_FAILURE() << "no InputError for " << file;
-}
 
 /// @brief A small TSDF-like narrow band: value(i, j, k) = 0.001 * (i - 2j + 3k).
 openvdb::FloatGrid::Ptr makeTsdf() {
