@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <iostream>
+#include <sstream>
 #include <thread>
 
 #include "base/Error.h"
@@ -84,6 +85,35 @@ int runStage(int argc, char** argv, const CommandSpec& rawSpec,
     std::fprintf(stderr, "%s: failed: %s\n", prog.c_str(), e.what());
     return kExitFailure;
   }
+}
+
+int runStageCommands(int argc, char** argv, const std::string& tool, const std::string& summary,
+                     std::vector<StageCommand> commands) {
+  const std::string prog = "simulcap-" + tool;
+  const std::string first = argc > 1 ? argv[1] : "";
+  if (first.empty() || first == "--help" || first == "-h") {
+    std::ostringstream os;
+    os << prog << ": " << summary << "\n\nusage: " << prog << " COMMAND [options]\n"
+       << "       " << prog << " COMMAND --help\n\ncommands:\n";
+    for (const auto& c : commands) {
+      os << "  " << c.spec.name << std::string(c.spec.name.size() < 22 ? 22 - c.spec.name.size() : 1, ' ')
+         << c.spec.summary << "\n";
+    }
+    CommandSpec common;
+    common.name = tool;
+    common.writesOutput = false;
+    const std::string help = helpText(withCommonOptions(common));
+    os << help.substr(help.find("\ncommon options:"));
+    (first.empty() ? std::cerr : std::cout) << os.str();
+    return first.empty() ? kExitBadInput : kExitOk;
+  }
+  for (auto& c : commands) {
+    if (c.spec.name != first) continue;
+    c.spec.name = tool + " " + c.spec.name;
+    return runStage(argc - 1, argv + 1, c.spec, c.body);
+  }
+  std::fprintf(stderr, "%s: error: unknown command \"%s\" (see --help)\n", prog.c_str(), first.c_str());
+  return kExitBadInput;
 }
 
 }  // namespace simulcap

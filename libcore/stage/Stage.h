@@ -59,6 +59,19 @@ class StageContext {
 int runStage(int argc, char** argv, const CommandSpec& spec,
              const std::function<void(StageContext&)>& body);
 
+/// @brief One subcommand of a multi-command executable (simulcap-body export, ...): its
+/// spec's name is the subcommand's, e.g. "export".
+struct StageCommand {
+  CommandSpec spec;
+  std::function<void(StageContext&)> body;
+};
+
+/// @brief main() of an executable with subcommands: "simulcap-<tool> <command> [options]".
+/// --help alone lists the commands; "<command> --help" shows that command's options.
+/// Each command runs exactly as runStage() with the spec named "<tool> <command>".
+int runStageCommands(int argc, char** argv, const std::string& tool, const std::string& summary,
+                     std::vector<StageCommand> commands);
+
 /// @brief The project version written into every manifest.
 const char* simulcapVersion();
 
