@@ -10,6 +10,7 @@ PACKAGES=(
   libeigen3-dev libceres-dev libcgal-dev libopenmesh-dev libopencv-dev libopenexr-dev
   libopenvdb-dev libboost-iostreams-dev libtinygltf-dev libstb-dev nlohmann-json3-dev
   libtbb-dev libgtest-dev libgmock-dev libbenchmark-dev
+  python3 python3-numpy
   make
 )
 
