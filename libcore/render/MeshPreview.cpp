@@ -32,8 +32,12 @@ cv::Mat renderMeshPreview(const std::vector<const TriMesh*>& meshes,
     }
   }
   if (!(lo.array() <= hi.array()).all()) return sheet;  // nothing to draw
+  if ((options.frameMin.array() <= options.frameMax.array()).all()) {
+    lo = options.frameMin;
+    hi = options.frameMax;
+  }
   const Vec3f center = 0.5f * (lo + hi);
-  const float radius = std::max(0.5f * (hi - lo).norm(), 1e-3f);
+  const Vec3f half = (0.5f * (hi - lo)).cwiseMax(1e-3f);
 
   PinholeCamera cam;
   cam.width = options.width;
@@ -41,10 +45,12 @@ cv::Mat renderMeshPreview(const std::vector<const TriMesh*>& meshes,
   cam.fx = cam.fy = 1.2 * options.height;
   cam.cx = (options.width - 1) / 2.0;
   cam.cy = (options.height - 1) / 2.0;
-  // Distance at which the bounding sphere fits in 90% of the smaller image side.
-  const float distance =
-      static_cast<float>(radius * cam.fx / (0.45 * std::min(options.width, options.height))) +
-      radius;
+  // One distance for all views (a steady turntable): the box's horizontal half-extent in
+  // any view is at most r_h = |(hx, hz)|, its vertical one hy; both fit in 90% of the
+  // image, measured at the box's near side (distance - r_h).
+  const double rh = std::hypot(half.x(), half.z()), rv = half.y();
+  const float distance = static_cast<float>(
+      std::max(rh * cam.fx / (0.45 * options.width), rv * cam.fy / (0.45 * options.height)) + rh);
 
   Rasterizer raster(cam);
   for (int view = 0; view < views; ++view) {

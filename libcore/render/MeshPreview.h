@@ -15,6 +15,10 @@ struct MeshPreviewOptions {
   int height = 480;
   int views = 3;  ///< evenly spaced around the vertical axis; view 0 = the input camera's
                   ///< viewing direction (meshes are in OpenCV camera coordinates, y down)
+  /// Box to frame (min, max); empty (min > max) = the meshes' bounding box. Give several
+  /// renders the same box to compare sizes between them.
+  Vec3f frameMin = Vec3f::Constant(1.0f);
+  Vec3f frameMax = Vec3f::Constant(-1.0f);
 };
 
 /// @brief Renders @p meshes (one z-buffer, mesh k drawn as layer k) side by side from

@@ -36,10 +36,12 @@ TEST_F(Preview, MeshTurntable) {
   const cv::Mat img = cv::imread((tmp_ / "ball.png").string());
   ASSERT_EQ(img.cols, 2 * 360);
   ASSERT_EQ(img.rows, 480);
-  // The preview camera (f = 1.2 * 480) stands at d = R f / (0.45 * 360) + R from the
-  // centre, R = 0.3 sqrt(3) the bounding box's half diagonal; a ball of radius r seen from
+  // The preview camera (f = 1.2 * 480) stands at d = max(r_h f / (0.45 * 360),
+  // r_v f / (0.45 * 480)) + r_h from the centre, r_h = 0.3 sqrt(2) and r_v = 0.3 the
+  // bounding box's horizontal and vertical half-extents; a ball of radius r seen from
   // there covers a disc of radius f r / sqrt(d^2 - r^2) pixels.
-  const double f = 1.2 * 480, rb = 0.3, R = rb * std::sqrt(3.0), d = R * f / (0.45 * 360) + R;
+  const double f = 1.2 * 480, rb = 0.3, rh = rb * std::sqrt(2.0);
+  const double d = std::max(rh * f / (0.45 * 360), rb * f / (0.45 * 480)) + rh;
   const double disc = M_PI * std::pow(f * rb / std::sqrt(d * d - rb * rb), 2);
   const int perView = drawnPixels(img) / 2;
   EXPECT_NEAR(perView, disc, 0.02 * disc);
