@@ -49,4 +49,14 @@ simulcap_module(simulcap_volume SOURCES ${VOLUME_SRC}
 
 simulcap_glob(BODY_SRC body)
 simulcap_module(simulcap_body SOURCES ${BODY_SRC}
+  PUBLIC_DEPS simulcap_base simulcap_mesh Eigen3::Eigen opencv_core PRIVATE_DEPS simulcap_render TBB::tbb OpenVDB::openvdb CGAL::CGAL)
+
+simulcap_glob(CLOTH_SRC cloth)
+simulcap_module(simulcap_cloth SOURCES ${CLOTH_SRC}
   PUBLIC_DEPS simulcap_base simulcap_mesh Eigen3::Eigen PRIVATE_DEPS TBB::tbb)
+# -ffp-contract=off: no fused multiply-add, so the kernels round alike in every build and
+# on every CPU (ClothKernels.cpp picks AVX-512, AVX2 or SSE2 at run time). The loops
+# vectorise only if sqrt need not set errno and a select may evaluate both arms (no FP
+# traps are ever enabled); neither flag changes a result.
+target_compile_options(simulcap_cloth PRIVATE
+  -ffp-contract=off -fno-math-errno -fno-trapping-math)

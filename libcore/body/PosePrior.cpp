@@ -250,4 +250,70 @@ PosePrior PosePrior::read(const std::filesystem::path& file) {
   return p;
 }
 
+Eigen::MatrixXd posePriorSamples(const std::vector<PoseSequence>& clips,
+                                 const std::vector<int>& joints, int stride) {
+  stride = std::max(1, stride);
+  std::vector<const BodyPose*> chosen;
+  for (const PoseSequence& clip : clips) {
+    for (std::size_t f = 0; f < clip.frames.size(); f += stride) chosen.push_back(&clip.frames[f]);
+  }
+  Eigen::MatrixXd x(3 * joints.size(), chosen.size());
+  for (std::size_t i = 0; i < chosen.size(); ++i) {
+    for (std::size_t j = 0; j < joints.size(); ++j) {
+      x.col(i).segment<3>(3 * j) = chosen[i]->rotations[joints[j]];
+    }
+  }
+  return x;
+}
+
+Eigen::MatrixXd randomRotationSamples(int jointCount, int count, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::uniform_real_distribution<double> angle(0.0, M_PI);
+  Eigen::MatrixXd x(3 * jointCount, count);
+  for (int i = 0; i < count; ++i) {
+    for (int j = 0; j < jointCount; ++j) {
+      Eigen::Vector3d axis(gauss(rng), gauss(rng), gauss(rng));
+      x.col(i).segment<3>(3 * j) = angle(rng) * axis.normalized();
+    }
+  }
+  return x;
+}
+
+namespace {
+double median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+}  // namespace
+
+std::vector<PosePriorFold> leaveOneClipOut(const std::vector<PoseSequence>& clips,
+                                           const std::vector<int>& joints, int stride,
+                                           const PosePriorFitOptions& options) {
+  std::vector<PosePriorFold> folds;
+  const Eigen::MatrixXd random = randomRotationSamples(static_cast<int>(joints.size()), 2000, 7);
+  for (std::size_t out = 0; out < clips.size(); ++out) {
+    std::vector<PoseSequence> train;
+    for (std::size_t c = 0; c < clips.size(); ++c) {
+      if (c != out) train.push_back(clips[c]);
+    }
+    const PosePrior prior = PosePrior::fit(posePriorSamples(train, joints, stride), joints, options);
+    const Eigen::MatrixXd test = posePriorSamples({clips[out]}, joints, stride);
+    std::vector<double> heldOut, rnd;
+    for (Eigen::Index i = 0; i < test.cols(); ++i) heldOut.push_back(prior.energy(test.col(i)));
+    for (Eigen::Index i = 0; i < random.cols(); ++i) rnd.push_back(prior.energy(random.col(i)));
+    PosePriorFold fold;
+    fold.heldOut = clips[out].source;
+    fold.frames = static_cast<int>(test.cols());
+    fold.medianHeldOut = median(heldOut);
+    fold.medianRandom = median(rnd);
+    fold.worseThanRandom =
+        static_cast<double>(std::count_if(heldOut.begin(), heldOut.end(),
+                                          [&](double e) { return e > fold.medianRandom; })) /
+        std::max<std::size_t>(1, heldOut.size());
+    folds.push_back(fold);
+  }
+  return folds;
+}
+
 }  // namespace simulcap

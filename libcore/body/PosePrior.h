@@ -79,4 +79,28 @@ class PosePrior {
   double minNegLogC_ = 0;
 };
 
+/// @brief The prior joints' rotations of every @p stride-th frame of each clip, one column
+/// per frame (the input of PosePrior::fit).
+Eigen::MatrixXd posePriorSamples(const std::vector<PoseSequence>& clips,
+                                 const std::vector<int>& joints, int stride);
+
+/// @brief Random rotations for comparison: per joint an axis uniform on the sphere and an
+/// angle uniform in [0, pi]; @p count columns, deterministic in @p seed.
+Eigen::MatrixXd randomRotationSamples(int jointCount, int count, unsigned seed);
+
+/// @brief One fold of leave-one-clip-out validation: the prior fitted without clip
+/// @p heldOut scores that clip's frames and random rotations.
+struct PosePriorFold {
+  std::string heldOut;
+  int frames = 0;
+  double medianHeldOut = 0;    ///< median energy of the held-out clip's frames
+  double medianRandom = 0;     ///< median energy of random rotations
+  double worseThanRandom = 0;  ///< fraction of held-out frames scoring above the random median
+};
+
+/// @brief Fits a prior on all clips but one, for each clip in turn.
+std::vector<PosePriorFold> leaveOneClipOut(const std::vector<PoseSequence>& clips,
+                                           const std::vector<int>& joints, int stride,
+                                           const PosePriorFitOptions& options = {});
+
 }  // namespace simulcap

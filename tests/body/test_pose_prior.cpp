@@ -5,7 +5,9 @@
 #include "Expect.h"
 #include "TempDir.h"
 #include "base/Files.h"
+#include "body/DefaultBody.h"
 #include "body/PosePrior.h"
+#include "body/Retarget.h"
 
 namespace simulcap {
 namespace {
@@ -103,6 +105,44 @@ TEST(PosePrior, DefaultJointsSkipRootAndHands) {
   EXPECT_EQ(std::count(j.begin(), j.end(), kPelvis), 0);
   EXPECT_EQ(std::count(j.begin(), j.end(), kLeftHand), 0);
   EXPECT_EQ(std::count(j.begin(), j.end(), kLeftWrist), 1);
+}
+
+std::vector<PoseSequence> cmuClips() {
+  std::vector<PoseSequence> clips;
+  RetargetOptions options;
+  options.targetFps = 30;
+  for (const char* name : {"02_01.bvh", "01_14.bvh", "131_01.bvh", "131_03.bvh"}) {
+    clips.push_back(importBvh(fs::path(SIMULCAP_CMU_DIR) / name, defaultBodyGeneratorJoints(),
+                              options));
+    clips.back().source = name;
+  }
+  return clips;
+}
+
+TEST(PosePrior, LeftOutCmuClipsScoreFarBetterThanRandomRotations) {
+  const auto folds = leaveOneClipOut(cmuClips(), PosePrior::defaultJoints(), 2);
+  ASSERT_EQ(folds.size(), 4u);
+  for (const PosePriorFold& f : folds) {
+    EXPECT_GT(f.frames, 20) << f.heldOut;
+    // Energies are negative log-likelihoods up to a constant: the held-out motion must sit
+    // orders of magnitude below random joint rotations, and practically none of its frames
+    // may score like a random pose.
+    EXPECT_LT(f.medianHeldOut, f.medianRandom / 20) << f.heldOut;
+    EXPECT_LT(f.worseThanRandom, 0.01) << f.heldOut;
+  }
+}
+
+TEST(PosePrior, ShippedPriorLoadsAndPrefersRealMotion) {
+  const PosePrior prior =
+      PosePrior::read(fs::path(SIMULCAP_SOURCE_DIR) / "datasets/body/pose_prior.json");
+  EXPECT_EQ(prior.componentCount(), 8);
+  EXPECT_EQ(prior.joints(), PosePrior::defaultJoints());
+  const Eigen::MatrixXd walk = posePriorSamples({cmuClips()[0]}, prior.joints(), 1);
+  const Eigen::MatrixXd random = randomRotationSamples(21, 200, 3);
+  double walkMean = 0, randomMean = 0;
+  for (Eigen::Index i = 0; i < walk.cols(); ++i) walkMean += prior.energy(walk.col(i)) / walk.cols();
+  for (Eigen::Index i = 0; i < random.cols(); ++i) randomMean += prior.energy(random.col(i)) / random.cols();
+  EXPECT_LT(walkMean, randomMean / 20);
 }
 
 }  // namespace
