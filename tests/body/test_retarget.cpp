@@ -9,6 +9,7 @@
 #include "base/Error.h"
 #include "body/Bvh.h"
 #include "body/Kinematics.h"
+#include "body/DefaultBody.h"
 #include "body/Retarget.h"
 
 namespace simulcap {
@@ -189,6 +190,42 @@ TEST(Retarget, WalkingClipKeepsFeetOnTheFloorAndFacesForward) {
   // The limbs point where the BVH's limbs point (without the floor levelling, a rotation
   // of the whole motion by info.floorTilt).
   EXPECT_LT(worstLimbBoneError(bvh, retargetBvh(bvh, rest), rest, cmuMotionBuilderNameMap(), 1), 0.01);
+}
+
+TEST(Retarget, WalkingClipOnTheDefaultBody) {
+  // The embedded default body (soles on y = 0): the figures for the default shape.
+  const JointPositions rest = defaultBodyGeneratorJoints();
+  RetargetOptions options;
+  options.restFloorY = 0.0;
+  const PoseSequence walk = retargetBvh(readBvh(kCmu / "02_01.bvh"), rest, options);
+  ASSERT_TRUE(allFinite(walk));
+  std::vector<JointPositions> joints;
+  for (const BodyPose& p : walk.frames) joints.push_back(posedJoints(rest, p));
+  double pelvisLo = 1e9, pelvisHi = -1e9, worstStance = 0.0;
+  int stance = 0;
+  for (const auto& j : joints) {
+    pelvisLo = std::min(pelvisLo, j[kPelvis].y());
+    pelvisHi = std::max(pelvisHi, j[kPelvis].y());
+  }
+  for (auto [ankle, foot] : {std::pair{kLeftAnkle, kLeftFoot}, std::pair{kRightAnkle, kRightFoot}}) {
+    for (std::size_t f = 1; f + 1 < joints.size(); ++f) {
+      Eigen::Vector3d v = joints[f + 1][foot] - joints[f - 1][foot];
+      v.y() = 0.0;
+      if (v.norm() * walk.fps / 2.0 > 0.1) continue;  // swing
+      ++stance;
+      worstStance = std::max(worstStance, std::fabs(std::min(joints[f][ankle].y() - rest[ankle].y(),
+                                                             joints[f][foot].y() - rest[foot].y())));
+    }
+  }
+  EXPECT_GT(pelvisLo, 0.8);
+  EXPECT_LT(pelvisHi, 1.1);
+  EXPECT_GT(stance, 150);
+  EXPECT_LT(worstStance, 0.03);
+  RecordProperty("pelvis_min_m", std::to_string(pelvisLo));
+  RecordProperty("pelvis_max_m", std::to_string(pelvisHi));
+  RecordProperty("worst_stance_foot_m", std::to_string(worstStance));
+  std::printf("default body, 02_01: pelvis %.3f..%.3f m, worst stance foot %.4f m over %d stance frames\n",
+              pelvisLo, pelvisHi, worstStance, stance);
 }
 
 TEST(Retarget, ThreeDsMaxClipsWithArmsDownRestRetargetCleanly) {

@@ -1,5 +1,8 @@
 // simulcap-body end to end: commands, export of a retargeted clip, bad inputs.
 
+#include <cstring>
+#include <nlohmann/json.hpp>
+
 #include "CliTest.h"
 #include "io/GlbIO.h"
 #include "io/PlyIO.h"
@@ -68,6 +71,33 @@ TEST_F(BodyCli, BadInputsExitTwoAndWriteNothing) {
                          (tmp_ / "e").string()}).code,
             2);
   EXPECT_EQ(listing(tmp_), (std::set<std::string>{"cut.bvh", "poses.json"}));
+}
+
+/// @brief Sets float @p index of block @p block of a .body file (format: libcore/body/README.md:
+/// 8-byte magic, uint64 header length, JSON header with block offsets, data).
+void patchBodyFloat(const fs::path& file, const char* block, std::size_t index, float value) {
+  std::string bytes = readAll(file);
+  std::uint64_t length = 0;
+  std::memcpy(&length, bytes.data() + 8, 8);
+  const auto header = nlohmann::json::parse(bytes.substr(16, length));
+  const std::size_t offset = 16 + length + header["blocks"][block]["offset"].get<std::size_t>();
+  std::memcpy(bytes.data() + offset + index * sizeof(float), &value, sizeof(float));
+  writeAll(file, bytes);
+}
+
+TEST_F(BodyCli, BodyFileWithBadWeightsIsRejectedWithThePlace) {
+  ASSERT_EQ(run("body", {"make-default", "--output", (tmp_ / "default").string(), "--quiet"}).code, 0);
+  fs::copy_file(tmp_ / "default/default.body", tmp_ / "bad.body");
+  patchBodyFloat(tmp_ / "bad.body", "skin_weights", 4 * 12, 0.5f);  // vertex 12, first slot
+  const RunResult r = run("body", {"export", "--body", (tmp_ / "bad.body").string(), "--output",
+                                   (tmp_ / "out").string()});
+  EXPECT_BAD_INPUT(r, "bad.body", "vertex 12: skin weights sum to");
+  EXPECT_FALSE(fs::exists(tmp_ / "out"));
+  EXPECT_FALSE(fs::exists(tmp_ / "out.partial"));
+  // The untouched file exports.
+  EXPECT_EQ(run("body", {"export", "--body", (tmp_ / "default/default.body").string(), "--output",
+                         (tmp_ / "ok").string(), "--quiet"}).code,
+            0);
 }
 
 }  // namespace
