@@ -8,3 +8,8 @@ foreach(src ${SIMULCAP_BODY_TESTS})
   target_compile_definitions(${name} PRIVATE
     SIMULCAP_CMU_DIR="${PROJECT_SOURCE_DIR}/../shared/data/cmu-mocap")
 endforeach()
+
+# The Ceres adapter of the pose prior is header-only; its test links Ceres.
+if(TARGET test_pose_prior_ceres)
+  target_link_libraries(test_pose_prior_ceres PRIVATE Ceres::ceres)
+endif()
