@@ -58,5 +58,7 @@ simulcap_module(simulcap_cloth SOURCES ${CLOTH_SRC}
 # on every CPU (ClothKernels.cpp picks AVX-512, AVX2 or SSE2 at run time). The loops
 # vectorise only if sqrt need not set errno and a select may evaluate both arms (no FP
 # traps are ever enabled); neither flag changes a result.
-target_compile_options(simulcap_cloth PRIVATE
-  -ffp-contract=off -fno-math-errno -fno-trapping-math)
+if(CLOTH_SRC)
+  target_compile_options(simulcap_cloth PRIVATE
+    -ffp-contract=off -fno-math-errno -fno-trapping-math)
+endif()
