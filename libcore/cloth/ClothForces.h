@@ -1,0 +1,168 @@
+#pragma once
+/// @file ClothForces.h
+/// @brief The paper's internal cloth forces as stateless functions (Sec. 4.2.1): the
+/// stretching spring on every edge and the torsion spring on every interior edge. These
+/// scalar forms are the reference for setup, energies and tests; ClothKernels.h evaluates
+/// the same formulas on flat arrays in the per-step loops.
+///
+/// Units: metres, kilograms, seconds; forces in N, moments in N m, angles in radians.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+#include "mesh/TriMesh.h"
+
+namespace simulcap {
+
+inline constexpr float kClothPi = 3.14159265358979323846f;
+
+// --- Stretching spring ------------------------------------------------------------------
+//
+// Paper, Sec. 4.2.1: "The stretching force F_s on the two vertices of stretching spring
+// are equal and can be calculated as F_s = k * dx, where k is the stiffness of the
+// stretching spring and dx is the half of length difference between current length and
+// rest length of the stretching spring."
+//
+//   l = |x_j - x_i|,  dx = (l - L) / 2,  e_ij = (x_j - x_i) / l
+//   F_i = +k dx e_ij,  F_j = -k dx e_ij        (a stretched spring pulls its ends together)
+//
+// The potential is E = (k/4) (l - L)^2 (so that F_i = -dE/dx_i); the stiffness between the
+// two ends is k/2, so two free masses m oscillate with omega^2 = k / m.
+
+/// @brief dx of the paper: half the difference of current and rest length (m).
+inline float stretchDx(float length, float restLength) { return 0.5f * (length - restLength); }
+
+/// @brief The kernels' per-spring factor t = (k/2)(1 - L/l): F_i = t (x_j - x_i), F_j = -F_i.
+/// Lengths below 1e-12 m are clamped (coincident ends give a zero force, not NaN).
+inline float stretchFactor(float length, float restLength, float k) {
+  return 0.5f * k * (1.0f - restLength / std::max(length, 1e-12f));
+}
+
+/// @brief Force on the first end x_i of a spring of rest length @p restLength.
+inline Vec3f stretchForce(const Vec3f& xi, const Vec3f& xj, float restLength, float k) {
+  const Vec3f d = xj - xi;
+  return stretchFactor(d.norm(), restLength, k) * d;
+}
+
+/// @brief Potential E = (k/4)(l - L)^2 of one spring (J).
+inline double stretchEnergy(double length, double restLength, double k) {
+  const double d = length - restLength;
+  return 0.25 * k * d * d;
+}
+
+// --- Torsion spring (dihedral angle) ----------------------------------------------------
+//
+// Paper, Sec. 4.2.1: "The moment of torsion spring is defined as M = w * d_alpha, where w
+// is the torsion coefficient and d_alpha is the angle difference between current angle and
+// rest angle of the torsion spring. The angle of the torsion spring was calculated by the
+// angle between the normal vectors of the two connected triangles."
+//
+// Hinge layout: the shared edge (x0, x1), wing x2 on the face (x0, x1, x2) and wing x3 on
+// the face (x1, x0, x3); both faces are counter-clockwise seen from outside, so the first
+// traverses the edge x0 -> x1 and the second x1 -> x0.
+//
+//   e  = x1 - x0
+//   N1 = e x (x2 - x0)                 (normal of face 1, |N1| = 2 A1)
+//   N2 = (x3 - x0) x e                 (normal of face 2, |N2| = 2 A2)
+//   alpha = atan2((N1 x N2) . e, |e| (N1 . N2))        in (-pi, pi]
+//
+// alpha is SIGNED: 0 when flat, > 0 when the hinge is convex (the wings bend away from the
+// side the normals point to, as everywhere on the outside of a sphere), < 0 when concave.
+// An unsigned acos(n1 . n2) cannot tell a 60 degree fold from a -60 degree one, so a
+// non-flat garment would be pushed towards the mirrored fold.
+//
+// Forces: the moment M = w d_alpha, d_alpha = wrap(alpha - alpha0) to (-pi, pi], acts on
+// the four vertices through the gradient of the angle (virtual work; E = w d_alpha^2 / 2):
+//
+//   F_k = -w d_alpha grad_k alpha
+//
+// with the dihedral-angle gradient of Bridson, Marino and Fedkiw 2003, "Simulation of
+// clothing with folds and wrinkles" (SCA), Sec. 4 (their bending modes u_1..u_4 scaled by
+// the edge length, which makes them the exact gradient):
+//
+//   grad_2 = -|e| N1 / |N1|^2          (= -n1 / h1, h1 the height of x2 over the edge)
+//   grad_3 = -|e| N2 / |N2|^2
+//   grad_0 = -(1 - s2) grad_2 - (1 - s3) grad_3,   s_k = (x_k - x0) . e / |e|^2
+//   grad_1 = -s2 grad_2 - s3 grad_3
+//
+// These stay finite at a flat rest. The paper computes the torsion forces "according to
+// the bending constraints projection method in [Mueller et al. 2007]"; that projection
+// differentiates acos(n1 . n2), whose derivative 1/sqrt(1 - d^2) is 0/0 at d = 1 (a flat
+// hinge, the rest state of most cloth), so it is not used. We keep the paper's
+// magnitude M = w d_alpha, not Bridson's |e|^2 / (|N1| + |N2|) sin(theta/2) scaling. The
+// gradients sum to zero and are rotation invariant, so a hinge conserves linear and
+// angular momentum. Collapsed faces (|N|^2 < 1e-24) are clamped instead of dividing by 0.
+
+/// @brief atan2 without libm: Abramowitz and Stegun 4.4.49 (a degree-17 odd polynomial on
+/// [0, 1], |error| <= 2e-8 rad, below float rounding) with octant reduction. Branch free,
+/// so the per-hinge loops vectorise. fastAtan2(0, 0) = 0.
+inline float fastAtan2(float y, float x) {
+  const float ax = std::fabs(x), ay = std::fabs(y);
+  const float mx = ax > ay ? ax : ay;
+  const float mn = ax > ay ? ay : ax;
+  const float a = mn / (mx > 1e-30f ? mx : 1e-30f);
+  const float s = a * a;
+  float p = 0.0028662257f;
+  p = p * s - 0.0161657367f;
+  p = p * s + 0.0429096138f;
+  p = p * s - 0.0752896400f;
+  p = p * s + 0.1065626393f;
+  p = p * s - 0.1420889944f;
+  p = p * s + 0.1999355085f;
+  p = p * s - 0.3333314528f;
+  p = p * s + 1.0f;
+  float r = p * a;
+  r = ay > ax ? 0.5f * kClothPi - r : r;
+  r = x < 0.0f ? kClothPi - r : r;
+  return y < 0.0f ? -r : r;
+}
+
+/// @brief Wraps an angle difference in [-2 pi, 2 pi] to [-pi, pi].
+inline float wrapAngle(float d) {
+  d = d > kClothPi ? d - 2.0f * kClothPi : d;
+  return d < -kClothPi ? d + 2.0f * kClothPi : d;
+}
+
+/// @brief Signed dihedral angle alpha of the hinge (x0, x1; x2, x3) as defined above.
+inline float dihedralAngle(const Vec3f& x0, const Vec3f& x1, const Vec3f& x2, const Vec3f& x3) {
+  const Vec3f e = x1 - x0;
+  const Vec3f n1 = e.cross(x2 - x0);
+  const Vec3f n2 = (x3 - x0).cross(e);
+  return fastAtan2(n1.cross(n2).dot(e), e.norm() * n1.dot(n2));
+}
+
+/// @brief grad_k alpha for k = 0..3 (Bridson et al. 2003), finite at flat hinges.
+inline void dihedralAngleGradient(const Vec3f& x0, const Vec3f& x1, const Vec3f& x2,
+                                  const Vec3f& x3, Vec3f grad[4]) {
+  const Vec3f e = x1 - x0;
+  const Vec3f n1 = e.cross(x2 - x0);
+  const Vec3f n2 = (x3 - x0).cross(e);
+  const float e2 = std::max(e.squaredNorm(), 1e-24f);
+  const float el = std::sqrt(e2);
+  const float s2 = (x2 - x0).dot(e) / e2;
+  const float s3 = (x3 - x0).dot(e) / e2;
+  grad[2] = (-el / std::max(n1.squaredNorm(), 1e-24f)) * n1;
+  grad[3] = (-el / std::max(n2.squaredNorm(), 1e-24f)) * n2;
+  grad[0] = -(1.0f - s2) * grad[2] - (1.0f - s3) * grad[3];
+  grad[1] = -s2 * grad[2] - s3 * grad[3];
+}
+
+/// @brief Torsion forces F_k = -w wrap(alpha - alpha0) grad_k alpha on the hinge's four
+/// vertices.
+inline void torsionForces(const Vec3f& x0, const Vec3f& x1, const Vec3f& x2, const Vec3f& x3,
+                          float restAngle, float w, Vec3f force[4]) {
+  Vec3f g[4];
+  dihedralAngleGradient(x0, x1, x2, x3, g);
+  const float m = w * wrapAngle(dihedralAngle(x0, x1, x2, x3) - restAngle);
+  for (int k = 0; k < 4; ++k) force[k] = -m * g[k];
+}
+
+/// @brief Potential E = w d_alpha^2 / 2 of one hinge (J).
+inline double torsionEnergy(float angle, float restAngle, double w) {
+  const double d = wrapAngle(angle - restAngle);
+  return 0.5 * w * d * d;
+}
+
+}  // namespace simulcap

@@ -1,0 +1,123 @@
+// Speed of the cloth simulator core (libcore/cloth), WITHOUT collisions (body collision
+// and cloth-cloth CCD are not implemented yet; the full benchmark, a T-shirt and
+// trousers on the moving default body, replaces this one when they are).
+//
+// One iteration = one 30 fps frame = 100 steps of dt = 0.33 ms (the paper's constants,
+// material "hard") on a 1.4 m x 1.4 m sheet at 2 cm edges: 71 x 71 = 5041 vertices,
+// 14,840 stretching springs, 14,560 torsion springs, hanging from its pinned top row.
+// The target for the full simulator (collisions included) is <= 7 ms per frame on 2 cores;
+// the paper reports 14 ms on a TITAN Xp. Run with --benchmark_filter=ClothFrame.
+
+#include <benchmark/benchmark.h>
+#include <tbb/global_control.h>
+
+#include <cmath>
+
+#include "cloth/ClothKernels.h"
+#include "cloth/ClothShapes.h"
+#include "cloth/ClothSolver.h"
+
+namespace {
+
+using namespace simulcap;
+
+ClothParams hardParams() {
+  ClothParams p;
+  p.material = "hard";
+  p.stretchK = 1300.0f;
+  p.torsionW = 0.1f;
+  return p;
+}
+
+/// The sheet in the vertical plane y = 0, top row at z = 1.4 m, pinned; it starts with a
+/// slight sway so the hinges are not all at rest.
+ClothSolver hangingSheet() {
+  const int n = 70;
+  const float h = 0.02f;
+  const TriMesh mesh = makeClothGrid(n, n, h, Vec3f(0, 0, 0), Vec3f::UnitX(), Vec3f::UnitZ());
+  const ClothParams params = hardParams();
+  ClothSolver solver(ClothModel::fromMesh(mesh, params.arealDensity(), "sheet"), params);
+  for (int i = 0; i <= n; ++i) solver.pin(n * (n + 1) + i);
+  for (int v = 0; v < solver.vertexCount(); ++v) {
+    const Vec3f p = solver.position(v);
+    solver.setVelocity(v, Vec3f(0, 0.2f * std::sin(7.0f * p.x()) * (1.4f - p.z()), 0));
+  }
+  return solver;
+}
+
+void BM_ClothFrame_NoCollision_Sheet5k(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
+                              static_cast<std::size_t>(state.range(0)));
+  ClothSolver solver = hangingSheet();
+  solver.advanceFrame();  // warm up
+  for (auto _ : state) {
+    solver.advanceFrame();
+    benchmark::DoNotOptimize(solver.state().x.data());
+    benchmark::ClobberMemory();
+  }
+  const double steps = static_cast<double>(state.iterations()) * solver.params().stepsPerFrame;
+  state.counters["springs_per_s"] =
+      benchmark::Counter(steps * solver.springsPerStep(), benchmark::Counter::kIsRate);
+  state.counters["stretch_per_s"] = benchmark::Counter(
+      steps * solver.model().stretchSprings().size(), benchmark::Counter::kIsRate);
+  state.counters["torsion_per_s"] = benchmark::Counter(
+      steps * solver.model().torsionSprings().size(), benchmark::Counter::kIsRate);
+  state.counters["vertices"] = solver.vertexCount();
+  state.counters["stretch_springs"] = solver.model().stretchSprings().size();
+  state.counters["torsion_springs"] = solver.model().torsionSprings().size();
+}
+BENCHMARK(BM_ClothFrame_NoCollision_Sheet5k)
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The kernels of one step on their own, one thread, for profiling: 0 the free (boundary)
+// stretching springs, 1 the torsion springs with the stretching springs of their edges,
+// 2 the vertex pass (gather and integrate).
+void BM_ClothKernel(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, 1);
+  ClothSolver solver = hangingSheet();
+  const ClothModel& m = solver.model();
+  const ClothIncidence& inc = m.incidence();
+  const int kind = static_cast<int>(state.range(0));
+  std::vector<Vec4f> forces(inc.entryCount(), Vec4f::Zero());
+  std::vector<Vec4f> v(solver.state().v), xOut(solver.vertexCount());
+  std::vector<float> mass = m.masses(), zero(solver.vertexCount(), 0.0f),
+                     one(solver.vertexCount(), 1.0f);
+  const Vec4f* x = solver.state().x.data();
+  VertexPassData d{inc.rowBegin.data(),
+                   forces.data(),
+                   x,
+                   v.data(),
+                   solver.state().fExt.data(),
+                   mass.data(),
+                   zero.data(),
+                   zero.data(),
+                   one.data(),
+                   Vec4f::Zero(),
+                   0.00033f,
+                   xOut.data()};
+  const int nFree = static_cast<int>(inc.freeSprings.size());
+  for (auto _ : state) {
+    if (kind == 0) {
+      evalStretchSprings(m.stretchSprings(), inc, x, 1300.0f, 0, nFree, forces.data());
+    } else if (kind == 1) {
+      evalTorsionSprings(m.torsionSprings(), inc, x, 1300.0f, 0.1f, 0, m.torsionSprings().size(),
+                         forces.data());
+    } else {
+      integrateVertices(d, 0, solver.vertexCount());
+    }
+    benchmark::ClobberMemory();
+  }
+  const int items = kind == 0   ? nFree
+                    : kind == 1 ? m.torsionSprings().size()
+                                : solver.vertexCount();
+  state.SetItemsProcessed(state.iterations() * items);
+}
+BENCHMARK(BM_ClothKernel)->ArgName("kernel")->DenseRange(0, 2)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
