@@ -53,7 +53,7 @@ simulcap_module(simulcap_body SOURCES ${BODY_SRC}
 
 simulcap_glob(CLOTH_SRC cloth)
 simulcap_module(simulcap_cloth SOURCES ${CLOTH_SRC}
-  PUBLIC_DEPS simulcap_base simulcap_mesh Eigen3::Eigen PRIVATE_DEPS TBB::tbb)
+  PUBLIC_DEPS simulcap_base simulcap_mesh simulcap_body Eigen3::Eigen PRIVATE_DEPS TBB::tbb CGAL::CGAL)
 # -ffp-contract=off: no fused multiply-add, so the kernels round alike in every build and
 # on every CPU (ClothKernels.cpp picks AVX-512, AVX2 or SSE2 at run time). The loops
 # vectorise only if sqrt need not set errno and a select may evaluate both arms (no FP

@@ -4,3 +4,5 @@ foreach(src ${SIMULCAP_CLOTH_TESTS})
   get_filename_component(name ${src} NAME_WE)
   simulcap_test(${name} SOURCES ${src} DEPS simulcap_cloth TBB::tbb)
 endforeach()
+# test_garments writes its picture with the io module.
+target_link_libraries(test_garments PRIVATE simulcap_io)

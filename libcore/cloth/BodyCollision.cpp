@@ -1,0 +1,267 @@
+#include "cloth/BodyCollision.h"
+
+#include <tbb/blocked_range.h>
+
+#include <Eigen/Geometry>
+#include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "cloth/ClothSolver.h"
+
+namespace simulcap {
+
+Vec3f closestPointOnTriangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c,
+                             Vec3f& bary) {
+  const Vec3f ab = b - a, ac = c - a, ap = p - a;
+  const float d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0.0f && d2 <= 0.0f) return bary = Vec3f(1, 0, 0), a;
+  const Vec3f bp = p - b;
+  const float d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0.0f && d4 <= d3) return bary = Vec3f(0, 1, 0), b;
+  const float vc = d1 * d4 - d3 * d2;
+  if (vc <= 0.0f && d1 >= 0.0f && d3 <= 0.0f) {
+    const float w = d1 / (d1 - d3);
+    return bary = Vec3f(1 - w, w, 0), a + w * ab;
+  }
+  const Vec3f cp = p - c;
+  const float d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0.0f && d5 <= d6) return bary = Vec3f(0, 0, 1), c;
+  const float vb = d5 * d2 - d1 * d6;
+  if (vb <= 0.0f && d2 >= 0.0f && d6 <= 0.0f) {
+    const float w = d2 / (d2 - d6);
+    return bary = Vec3f(1 - w, 0, w), a + w * ac;
+  }
+  const float va = d3 * d6 - d5 * d4;
+  if (va <= 0.0f && (d4 - d3) >= 0.0f && (d5 - d6) >= 0.0f) {
+    const float w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    return bary = Vec3f(0, 1 - w, w), b + w * (c - b);
+  }
+  const float denom = 1.0f / (va + vb + vc);
+  const float v = vb * denom, w = vc * denom;
+  bary = Vec3f(1 - v - w, v, w);
+  return a + v * ab + w * ac;
+}
+
+BodyCollider::BodyCollider(std::vector<Vec3i> faces, const std::vector<Vec3f>& positions,
+                           BodyCollisionParams params)
+    : faces_(std::move(faces)), prev_(positions), cur_(positions), params_(params) {
+  const int n = static_cast<int>(positions.size());
+  for (const Vec3i& f : faces_) {
+    for (int k = 0; k < 3; ++k) {
+      if (f[k] < 0 || f[k] >= n) throw std::invalid_argument("BodyCollider: bad face index");
+    }
+  }
+  if (faces_.empty()) throw std::invalid_argument("BodyCollider: no faces");
+}
+
+void BodyCollider::setBodyPositions(const std::vector<Vec3f>& positions) {
+  if (positions.size() != cur_.size()) {
+    throw std::invalid_argument("BodyCollider::setBodyPositions: size mismatch");
+  }
+  prev_.swap(cur_);
+  cur_ = positions;  // same size: reuses the capacity
+}
+
+void BodyCollider::bodyAt(float alpha, std::vector<Vec3f>& out) const {
+  out.resize(cur_.size());
+  for (std::size_t j = 0; j < cur_.size(); ++j) out[j] = bodyVertex(static_cast<int>(j), alpha);
+}
+
+int BodyCollider::contactCount() const {
+  return static_cast<int>(std::count_if(tri_.begin(), tri_.end(), [](int t) { return t >= 0; }));
+}
+
+void BodyCollider::buildGrid() {
+  float maxMove = 0.0f;
+  Vec3f lo = Vec3f::Constant(std::numeric_limits<float>::max()), hi = -lo;
+  for (std::size_t j = 0; j < cur_.size(); ++j) {
+    maxMove = std::max(maxMove, (cur_[j] - prev_[j]).norm());
+    lo = lo.cwiseMin(prev_[j]).cwiseMin(cur_[j]);
+    hi = hi.cwiseMax(prev_[j]).cwiseMax(cur_[j]);
+  }
+  cutoff_ = params_.searchRadius + params_.thickness + maxMove;
+  // Cells of the cutoff's size (a query visits 3^3 cells or so), fewer than ~2M cells.
+  cellSize_ = cutoff_;
+  const Vec3f ext = hi - lo;
+  for (;;) {
+    double cells = 1.0;
+    for (int a = 0; a < 3; ++a) {
+      dims_[a] = std::max(1, static_cast<int>(std::ceil(ext[a] / cellSize_)) + 1);
+      cells *= dims_[a];
+    }
+    if (cells <= 2.0e6) break;
+    cellSize_ *= 1.5f;
+  }
+  invCell_ = 1.0f / cellSize_;
+  gridMin_ = lo;
+  const int nCells = dims_[0] * dims_[1] * dims_[2];
+  const int nTri = static_cast<int>(faces_.size());
+  triCellLo_.resize(3 * nTri);
+  triCellHi_.resize(3 * nTri);
+  cellStart_.assign(nCells + 1, 0);
+  auto cellOf = [&](float x, int a) {
+    return std::clamp(static_cast<int>((x - gridMin_[a]) * invCell_), 0, dims_[a] - 1);
+  };
+  for (int t = 0; t < nTri; ++t) {
+    Vec3f bl = prev_[faces_[t][0]], bh = bl;
+    for (int k = 0; k < 3; ++k) {
+      bl = bl.cwiseMin(prev_[faces_[t][k]]).cwiseMin(cur_[faces_[t][k]]);
+      bh = bh.cwiseMax(prev_[faces_[t][k]]).cwiseMax(cur_[faces_[t][k]]);
+    }
+    for (int a = 0; a < 3; ++a) {
+      triCellLo_[3 * t + a] = cellOf(bl[a], a);
+      triCellHi_[3 * t + a] = cellOf(bh[a], a);
+    }
+    for (int z = triCellLo_[3 * t + 2]; z <= triCellHi_[3 * t + 2]; ++z)
+      for (int y = triCellLo_[3 * t + 1]; y <= triCellHi_[3 * t + 1]; ++y)
+        for (int x = triCellLo_[3 * t]; x <= triCellHi_[3 * t]; ++x)
+          ++cellStart_[(z * dims_[1] + y) * dims_[0] + x + 1];
+  }
+  for (int c = 0; c < nCells; ++c) cellStart_[c + 1] += cellStart_[c];
+  cellTris_.resize(cellStart_[nCells]);
+  // Fill with a running cursor per cell, triangles in increasing order.
+  std::vector<int>& cursor = fillCursor_;
+  cursor.assign(cellStart_.begin(), cellStart_.end() - 1);
+  for (int t = 0; t < nTri; ++t) {
+    for (int z = triCellLo_[3 * t + 2]; z <= triCellHi_[3 * t + 2]; ++z)
+      for (int y = triCellLo_[3 * t + 1]; y <= triCellHi_[3 * t + 1]; ++y)
+        for (int x = triCellLo_[3 * t]; x <= triCellHi_[3 * t]; ++x)
+          cellTris_[cursor[(z * dims_[1] + y) * dims_[0] + x]++] = t;
+  }
+}
+
+int BodyCollider::search(const Vec3f& p, float alpha, Vec3f& bary) const {
+  int lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    const float l = (p[a] - cutoff_ - gridMin_[a]) * invCell_;
+    const float h = (p[a] + cutoff_ - gridMin_[a]) * invCell_;
+    if (h < 0.0f || l >= static_cast<float>(dims_[a])) return -1;
+    lo[a] = std::max(0, static_cast<int>(l));
+    hi[a] = std::min(dims_[a] - 1, static_cast<int>(h));
+  }
+  int best = -1;
+  float bestD2 = cutoff_ * cutoff_;
+  for (int z = lo[2]; z <= hi[2]; ++z)
+    for (int y = lo[1]; y <= hi[1]; ++y)
+      for (int x = lo[0]; x <= hi[0]; ++x) {
+        const int c = (z * dims_[1] + y) * dims_[0] + x;
+        for (int i = cellStart_[c]; i < cellStart_[c + 1]; ++i) {
+          const int t = cellTris_[i];
+          if (t == best) continue;
+          const Vec3i& f = faces_[t];
+          Vec3f b;
+          const Vec3f q = closestPointOnTriangle(p, bodyVertex(f[0], alpha),
+                                                 bodyVertex(f[1], alpha),
+                                                 bodyVertex(f[2], alpha), b);
+          const float d2 = (q - p).squaredNorm();
+          // Ties go to the lower index, so the result does not depend on visiting order.
+          if (d2 < bestD2 || (d2 == bestD2 && best >= 0 && t < best)) {
+            bestD2 = d2, best = t, bary = b;
+          }
+        }
+      }
+  return best;
+}
+
+void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha) {
+  Vec3f b;
+  const int t = search(x, alpha, b);
+  tri_[v] = t;
+  if (t < 0) {
+    offset_[v] = x;
+    return;
+  }
+  bary_[v] = b;
+  const Vec3i& f = faces_[t];
+  const Vec3f p = b[0] * bodyVertex(f[0], alpha) + b[1] * bodyVertex(f[1], alpha) +
+                  b[2] * bodyVertex(f[2], alpha);
+  offset_[v] = x - p;
+}
+
+void BodyCollider::beginFrame(ClothSolver& s) {
+  const int n = s.vertexCount();
+  tri_.resize(n);
+  bary_.resize(n);
+  offset_.resize(n);
+  researched_.assign(n, 0);
+  buildGrid();
+  const std::vector<Vec4f>& x = s.state().x;
+  tbb::parallel_for(tbb::blocked_range<int>(0, n, 256), [&](const tbb::blocked_range<int>& r) {
+    for (int v = r.begin(); v < r.end(); ++v) searchVertex(v, toVec3(x[v]), 0.0f);
+  });
+}
+
+void BodyCollider::afterStep(ClothSolver& s, int step) {
+  const float alpha = s.bodyAlpha(step);
+  const float invFrame =
+      1.0f / (static_cast<float>(s.params().stepsPerFrame) * s.params().dt);
+  const float thick = params_.thickness, r2 = params_.searchRadius * params_.searchRadius;
+  const float mu = params_.friction;
+  std::vector<Vec4f>& X = s.state().x;
+  std::vector<Vec4f>& V = s.state().v;
+  const int n = s.vertexCount();
+  tbb::parallel_for(tbb::blocked_range<int>(0, n, 256), [&](const tbb::blocked_range<int>& r) {
+    for (int v = r.begin(); v < r.end(); ++v) {
+      if (s.isPinned(v)) continue;
+      Vec3f x = toVec3(X[v]);
+      if (tri_[v] < 0) {
+        if ((x - offset_[v]).squaredNorm() <= r2) continue;
+        searchVertex(v, x, alpha);
+        ++researched_[v];
+        if (tri_[v] < 0) continue;
+      }
+      const Vec3i& f = faces_[tri_[v]];
+      const Vec3f a = bodyVertex(f[0], alpha), b = bodyVertex(f[1], alpha),
+                  c = bodyVertex(f[2], alpha);
+      const Vec3f& w = bary_[v];
+      Vec3f p = w[0] * a + w[1] * b + w[2] * c;
+      if ((x - p - offset_[v]).squaredNorm() > r2) {
+        searchVertex(v, x, alpha);
+        ++researched_[v];
+        if (tri_[v] < 0) continue;
+        // (the new triangle's point and plane)
+        const Vec3i& g = faces_[tri_[v]];
+        const Vec3f a2 = bodyVertex(g[0], alpha), b2 = bodyVertex(g[1], alpha),
+                    c2 = bodyVertex(g[2], alpha);
+        const Vec3f& w2 = bary_[v];
+        p = w2[0] * a2 + w2[1] * b2 + w2[2] * c2;
+      }
+      const Vec3i& h = faces_[tri_[v]];
+      const Vec3f A = bodyVertex(h[0], alpha), B = bodyVertex(h[1], alpha),
+                  C = bodyVertex(h[2], alpha);
+      Vec3f nrm = (B - A).cross(C - A);
+      const float len = nrm.norm();
+      if (!(len > 0.0f)) continue;
+      nrm /= len;
+      const float d = (x - p).dot(nrm);
+      if (d >= thick) continue;
+      x += (thick - d) * nrm;
+      X[v] = toVec4(x);
+      const Vec3f& q = bary_[v];
+      const Vec3f vBody = (q[0] * (cur_[h[0]] - prev_[h[0]]) + q[1] * (cur_[h[1]] - prev_[h[1]]) +
+                           q[2] * (cur_[h[2]] - prev_[h[2]])) *
+                          invFrame;
+      const Vec3f vel = toVec3(V[v]);
+      const Vec3f u = vel - vBody;
+      const float un = u.dot(nrm);
+      if (un >= 0.0f) continue;
+      Vec3f ut = u - un * nrm;
+      const float utLen = ut.norm();
+      if (utLen > 0.0f) ut *= std::max(0.0f, 1.0f - mu * (-un) / utLen);
+      V[v] = toVec4(vBody + ut);
+    }
+  }, tbb::static_partitioner());
+}
+
+long BodyCollider::researchesLastFrame() const {
+  long sum = 0;
+  for (int r : researched_) sum += r;
+  return sum;
+}
+
+}  // namespace simulcap
