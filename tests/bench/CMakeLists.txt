@@ -9,4 +9,6 @@ foreach(src ${SIMULCAP_BENCH_SRC})
   target_link_libraries(${name} PRIVATE simulcap_options simulcap_render simulcap_camera simulcap_body
                         simulcap_cloth simulcap_mesh benchmark::benchmark TBB::tbb)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+  target_compile_definitions(${name} PRIVATE
+    SIMULCAP_CMU_DIR="${PROJECT_SOURCE_DIR}/../shared/data/cmu-mocap")
 endforeach()

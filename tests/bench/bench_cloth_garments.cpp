@@ -1,0 +1,137 @@
+// The issue's cloth benchmark: a T-shirt plus trousers (~4.6k vertices at 2 cm edges, made
+// from the default body's part labels) simulated on the default body walking through CMU
+// clip 02_01 (retargeted at 30 fps), with body-cloth collision (cached contact planes on
+// the linearly interpolated body). One iteration = one 30 fps frame = 100 steps of the
+// paper's dt = 0.33 ms, material "middle" (the default). Body poses are precomputed: the
+// iteration measures the simulator only. Cloth-cloth CCD is NOT included (its candidate
+// culling is not fast enough yet; see libcore/cloth/README.md).
+//
+// Target: <= 7 ms per frame on 2 CPU cores (the paper: 14 ms on a TITAN Xp).
+// The garments start in the rest T-pose they were made in; the body moves from the rest
+// pose to the walk's first pose over 30 frames ("dressing") and the cloth settles 10 more.
+// Run with --benchmark_filter=ClothFrame.
+
+#include <benchmark/benchmark.h>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <filesystem>
+
+#include "body/DefaultBody.h"
+#include "body/Retarget.h"
+#include "body/Skinning.h"
+#include "cloth/BodyCollision.h"
+#include "cloth/ClothParams.h"
+#include "cloth/ClothSolver.h"
+#include "cloth/Garment.h"
+
+#ifndef SIMULCAP_CMU_DIR
+#define SIMULCAP_CMU_DIR "../shared/data/cmu-mocap"
+#endif
+
+namespace {
+
+using namespace simulcap;
+
+struct Scene {
+  BodyModel body;
+  TriMesh garments;                        ///< T-shirt + trousers, rest pose
+  std::vector<std::vector<Vec3f>> bodyFrames;  ///< posed body per frame
+  std::vector<std::vector<Vec3f>> dressFrames;  ///< body from the rest pose to frame 0
+};
+
+void append(TriMesh& into, const TriMesh& m) {
+  const int offset = static_cast<int>(into.vertices.size());
+  into.vertices.insert(into.vertices.end(), m.vertices.begin(), m.vertices.end());
+  for (const Vec3i& f : m.faces) into.faces.push_back(f + Vec3i::Constant(offset));
+}
+
+/// @brief Built once: body, garments (rest pose), the dressing motion and the walk.
+const Scene& scene() {
+  static const Scene s = [] {
+    Scene sc;
+    sc.body = makeDefaultBody();
+    const Eigen::VectorXd beta = Eigen::VectorXd::Zero(sc.body.shapeCount());
+    append(sc.garments, makeGarment(sc.body, beta, GarmentType::kTShirt));
+    append(sc.garments, makeGarment(sc.body, beta, GarmentType::kTrousers));
+    RetargetOptions options;
+    options.targetFps = 30;
+    options.restFloorY = 0.0;
+    const PoseSequence walk = importBvh(std::filesystem::path(SIMULCAP_CMU_DIR) / "02_01.bvh",
+                                        defaultBodyGeneratorJoints(), options);
+    const SkinningModel skin = SkinningModel::prepare(sc.body);
+    SkinningWorkspace ws(skin);
+    // Dressing: the body moves from the rest T-pose (where the garments were made) to the
+    // walk's first pose over 30 frames, the cloth following through collisions.
+    for (int i = 0; i <= 30; ++i) {
+      const double t = i / 30.0;
+      BodyPose p;
+      for (int k = 0; k < kJointCount; ++k) p.rotations[k] = t * walk.frames[0].rotations[k];
+      p.translation = t * walk.frames[0].translation;
+      skinBody(skin, p, beta, ws);
+      std::vector<Vec3f> b(sc.body.vertexCount());
+      for (int v = 0; v < sc.body.vertexCount(); ++v) b[v] = ws.vertex(v).cast<float>();
+      sc.dressFrames.push_back(std::move(b));
+    }
+    for (const BodyPose& pose : walk.frames) {
+      skinBody(skin, pose, beta, ws);
+      std::vector<Vec3f> b(sc.body.vertexCount());
+      for (int v = 0; v < sc.body.vertexCount(); ++v) b[v] = ws.vertex(v).cast<float>();
+      sc.bodyFrames.push_back(std::move(b));
+    }
+    return sc;
+  }();
+  return s;
+}
+
+void BM_ClothFrame_TShirtTrousers_DefaultBodyWalk(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
+                              static_cast<std::size_t>(state.range(0)));
+  const Scene& sc = scene();
+  ClothParams params;  // the paper's defaults (config "cloth"): middle, dt 0.33 ms, 100 steps
+  params.material = "middle";
+  params.stretchK = 800.0f;
+  params.torsionW = 0.05f;
+  ClothSolver solver(ClothModel::fromMesh(sc.garments, params.arealDensity(), "shirt+trousers"),
+                     params);
+  solver.setGravityDirection(Vec3f(0, -1, 0));  // the body frame is y up, floor at y = 0
+  BodyCollider collider(sc.body.faces, sc.dressFrames[0]);
+  for (const auto& body : sc.dressFrames) {  // dress the body, then settle 10 frames
+    collider.setBodyPositions(body);
+    solver.advanceFrame(collider);
+  }
+  for (int i = 0; i < 10; ++i) solver.advanceFrame(collider);
+  // Known open problem (issue 4): this scene diverges during dressing (kinetic energy of
+  // kilojoules for 4.6 kg of cloth) although the sheet/sphere/capsule tests are stable. The
+  // benchmark reports it instead of timing an exploded simulation.
+  const double kinetic = solver.energy().kinetic;
+  if (!(kinetic < 1.0)) {
+    state.SkipWithError(("cloth diverged while dressing the body: kinetic energy " +
+                         std::to_string(kinetic) + " J").c_str());
+    return;
+  }
+  const int n = static_cast<int>(sc.bodyFrames.size());
+  int frame = 0, direction = 1;  // walk forward, then back (no jump at the end)
+  for (auto _ : state) {
+    if (frame + direction < 0 || frame + direction >= n) direction = -direction;
+    frame += direction;
+    collider.setBodyPositions(sc.bodyFrames[frame]);
+    solver.advanceFrame(collider);
+    benchmark::DoNotOptimize(solver.state().x.data());
+  }
+  const double steps = static_cast<double>(state.iterations()) * params.stepsPerFrame;
+  state.counters["springs_per_s"] =
+      benchmark::Counter(steps * solver.springsPerStep(), benchmark::Counter::kIsRate);
+  state.counters["cloth_vertices"] = solver.vertexCount();
+  state.counters["contacts"] = static_cast<double>(collider.contactCount());
+  state.counters["researches_per_frame"] = static_cast<double>(collider.researchesLastFrame());
+}
+BENCHMARK(BM_ClothFrame_TShirtTrousers_DefaultBodyWalk)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+}  // namespace
+BENCHMARK_MAIN();
