@@ -1,6 +1,6 @@
-// Speed of the cloth simulator core (libcore/cloth), WITHOUT collisions (body collision
-// and cloth-cloth CCD are not implemented yet; the full benchmark, a T-shirt and
-// trousers on the moving default body, replaces this one when they are).
+// Speed of the cloth simulator core (libcore/cloth) alone, WITHOUT collisions: the
+// springs, hinges and integration. The full case (T-shirt + trousers on the moving
+// default body, with body collision) is bench_cloth_garments.cpp.
 //
 // One iteration = one 30 fps frame = 100 steps of dt = 0.33 ms (the paper's constants,
 // material "hard") on a 1.4 m x 1.4 m sheet at 2 cm edges: 71 x 71 = 5041 vertices,
