@@ -124,17 +124,27 @@ float segmentSegmentClosest(const Vec3f& p, const Vec3f& q, const Vec3f& r, cons
   return ((p + a * d1) - (r + b * d2)).squaredNorm();
 }
 
+namespace {
+
+/// @brief Times t in [0, 1] at which the three edge vectors A, B, C (linear in t from their
+/// values at the start, 0, and end, 1, of the step) are coplanar: (A x B) . C = 0.
+int coplanarTimes(const Vec3f& a0, const Vec3f& b0, const Vec3f& c0, const Vec3f& a1,
+                  const Vec3f& b1, const Vec3f& c1, double roots[3]) {
+  const Vec3d A = a0.cast<double>(), B = b0.cast<double>(), C = c0.cast<double>();
+  const Vec3d dA = (a1 - a0).cast<double>(), dB = (b1 - b0).cast<double>(),
+              dC = (c1 - c0).cast<double>();
+  double c[4];
+  coplanarityCubic(A, dA, B, dB, C, dC, c);
+  return cubicRootsInUnitInterval(c[0], c[1], c[2], c[3], roots);
+}
+
+}  // namespace
+
 bool vertexTriangleImpact(const Vec3f& p0, const Vec3f& a0, const Vec3f& b0, const Vec3f& c0,
                           const Vec3f& p1, const Vec3f& a1, const Vec3f& b1, const Vec3f& c1,
                           float eta, CcdHit& hit) {
-  const Vec3d A = (b0 - a0).cast<double>(), B = (c0 - a0).cast<double>(),
-              C = (p0 - a0).cast<double>();
-  const Vec3d dA = ((b1 - a1) - (b0 - a0)).cast<double>(),
-              dB = ((c1 - a1) - (c0 - a0)).cast<double>(),
-              dC = ((p1 - a1) - (p0 - a0)).cast<double>();
-  double c[4], roots[3];
-  coplanarityCubic(A, dA, B, dB, C, dC, c);
-  const int n = cubicRootsInUnitInterval(c[0], c[1], c[2], c[3], roots);
+  double roots[3];
+  const int n = coplanarTimes(b0 - a0, c0 - a0, p0 - a0, b1 - a1, c1 - a1, p1 - a1, roots);
   for (int i = 0; i < n; ++i) {
     const double t = roots[i];
     const Vec3f p = lerp(p0, p1, t), a = lerp(a0, a1, t), b = lerp(b0, b1, t),
@@ -154,14 +164,9 @@ bool vertexTriangleImpact(const Vec3f& p0, const Vec3f& a0, const Vec3f& b0, con
 bool edgeEdgeImpact(const Vec3f& x00, const Vec3f& x10, const Vec3f& x20, const Vec3f& x30,
                     const Vec3f& x01, const Vec3f& x11, const Vec3f& x21, const Vec3f& x31,
                     float eta, CcdHit& hit) {
-  const Vec3d A = (x10 - x00).cast<double>(), B = (x30 - x20).cast<double>(),
-              C = (x20 - x00).cast<double>();
-  const Vec3d dA = ((x11 - x01) - (x10 - x00)).cast<double>(),
-              dB = ((x31 - x21) - (x30 - x20)).cast<double>(),
-              dC = ((x21 - x01) - (x20 - x00)).cast<double>();
-  double c[4], roots[3];
-  coplanarityCubic(A, dA, B, dB, C, dC, c);
-  const int n = cubicRootsInUnitInterval(c[0], c[1], c[2], c[3], roots);
+  double roots[3];
+  const int n =
+      coplanarTimes(x10 - x00, x30 - x20, x20 - x00, x11 - x01, x31 - x21, x21 - x01, roots);
   for (int i = 0; i < n; ++i) {
     const double t = roots[i];
     const Vec3f p = lerp(x00, x01, t), q = lerp(x10, x11, t), r = lerp(x20, x21, t),
