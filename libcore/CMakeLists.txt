@@ -62,3 +62,12 @@ if(CLOTH_SRC)
   target_compile_options(simulcap_cloth PRIVATE
     -ffp-contract=off -fno-math-errno -fno-trapping-math)
 endif()
+
+# eval: the metric kernels every report shares (point-to-mesh, chamfer, visibility split,
+# MPJPE / PA-MPJPE, per-label IoU).
+simulcap_glob(EVAL_SRC eval)
+if(EVAL_SRC)
+  simulcap_module(simulcap_eval SOURCES ${EVAL_SRC}
+    PUBLIC_DEPS simulcap_base simulcap_mesh simulcap_camera simulcap_render Eigen3::Eigen opencv_core
+    PRIVATE_DEPS TBB::tbb CGAL::CGAL)
+endif()
