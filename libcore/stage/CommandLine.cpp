@@ -55,6 +55,12 @@ CommandSpec withCommonOptions(CommandSpec spec) {
                         "the stage's output folder; written as DIR.partial/ and renamed to DIR "
                         "when complete (a previous artifact there is replaced)");
   }
+  if (!spec.presetFolder.empty()) {
+    spec.option("preset", "NAME",
+                "preset: the config overlay configs/" + spec.presetFolder +
+                    "/NAME.jsonc, applied before --config and --set",
+                spec.presetDefault);
+  }
   spec.repeatedOption("config", "FILE",
                       "config overlay (JSON with comments); applied in order over the defaults");
   spec.repeatedOption("set", "KEY=VALUE", "override one config value, e.g. --set cloth.dt=0.0005");

@@ -33,6 +33,10 @@ struct CommandSpec {
   std::vector<Option> options;
   bool writesOutput = true;                 ///< adds the required --output DIR
   std::vector<std::string> configSections;  ///< parts of the config this stage uses
+  /// Non-empty: the stage takes --preset NAME, the overlay configs/<presetFolder>/NAME.jsonc
+  /// applied over the defaults before any --config or --set (default: presetDefault).
+  std::string presetFolder;
+  std::string presetDefault = "default";
 
   CommandSpec& positional(std::string meta, std::string help);
   CommandSpec& option(std::string name, std::string meta, std::string help,

@@ -2,7 +2,9 @@
 
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <sstream>
 #include <thread>
@@ -37,6 +39,28 @@ StageOutput& StageContext::openOutput(const std::vector<std::pair<std::string, f
   return *output_;
 }
 
+namespace {
+
+/// configs/<folder>/<name>.jsonc of a stage's preset; UsageError listing the presets there.
+fs::path presetFile(const CommandSpec& spec, const std::string& name) {
+  const fs::path dir = Config::defaultDirectory() / spec.presetFolder;
+  const fs::path file = dir / (name + ".jsonc");
+  const bool plain = !name.empty() && name.find('/') == std::string::npos && name[0] != '.';
+  if (plain && fs::is_regular_file(file)) return file;
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    if (e.path().extension() == ".jsonc") names.push_back(e.path().stem().string());
+  }
+  std::sort(names.begin(), names.end());
+  std::string list;
+  for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+  throw UsageError("unknown preset \"" + name + "\" (" + dir.string() + " has: " +
+                   (list.empty() ? "none" : list) + ")");
+}
+
+}  // namespace
+
 int runStage(int argc, char** argv, const CommandSpec& rawSpec,
              const std::function<void(StageContext&)>& body) {
   const CommandSpec spec = withCommonOptions(rawSpec);
@@ -52,6 +76,7 @@ int runStage(int argc, char** argv, const CommandSpec& rawSpec,
     if (args.given("verbose")) setVerbosity(Verbosity::kVerbose);
 
     Config config = Config::loadDefaults(Config::defaultDirectory() / "default.jsonc");
+    if (!spec.presetFolder.empty()) config.overlayFile(presetFile(spec, args.value("preset")));
     for (const auto& file : args.values("config")) config.overlayFile(file);
     for (const auto& assignment : args.values("set")) config.set(assignment);
     if (args.given("print-config")) {
