@@ -61,6 +61,13 @@ simulcap_module(simulcap_cloth SOURCES ${CLOTH_SRC}
 if(CLOTH_SRC)
   target_compile_options(simulcap_cloth PRIVATE
     -ffp-contract=off -fno-math-errno -fno-trapping-math)
+  # CGAL's CMake adds -frounding-math to every user of CGAL::CGAL; under it GCC treats sqrt
+  # as a call that may read the rounding mode and vectorises no loop that contains one.
+  # The per-step kernels use no CGAL, so they are compiled without it.
+  set_source_files_properties(
+    ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothKernels.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothXpbd.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothSolver.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cloth/BodyCollision.cpp
+    TARGET_DIRECTORY simulcap_cloth PROPERTIES COMPILE_OPTIONS -fno-rounding-math)
 endif()
 
 # eval: the metric kernels every report shares (point-to-mesh, chamfer, visibility split,

@@ -11,7 +11,9 @@
 #include <limits>
 #include <stdexcept>
 
+#include "base/Error.h"
 #include "cloth/ClothSolver.h"
+#include "config/Config.h"
 
 namespace simulcap {
 
@@ -45,6 +47,23 @@ Vec3f closestPointOnTriangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, con
   const float v = vb * denom, w = vc * denom;
   bary = Vec3f(1 - v - w, v, w);
   return a + v * ab + w * ac;
+}
+
+BodyCollisionParams BodyCollisionParams::fromConfig(const Config& config) {
+  BodyCollisionParams p;
+  p.thickness = config.get<float>("cloth.collision.thickness_m");
+  p.searchRadius = config.get<float>("cloth.collision.search_radius_m");
+  p.friction = config.get<float>("cloth.collision.friction");
+  auto check = [](const char* key, float v, bool positive) {
+    if (!std::isfinite(v) || v < 0.0f || (positive && v == 0.0f)) {
+      throw UsageError(std::string("config: ") + key + " must be " + (positive ? "> 0" : ">= 0") +
+                       ", got " + std::to_string(v));
+    }
+  };
+  check("cloth.collision.thickness_m", p.thickness, false);
+  check("cloth.collision.search_radius_m", p.searchRadius, true);
+  check("cloth.collision.friction", p.friction, false);
+  return p;
 }
 
 BodyCollider::BodyCollider(std::vector<Vec3i> faces, const std::vector<Vec3f>& positions,

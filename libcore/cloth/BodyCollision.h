@@ -41,11 +41,16 @@ namespace simulcap {
 
 class ClothSolver;
 
-/// @brief Constants of the body collision (config-free for now).
+class Config;
+
+/// @brief Constants of the body collision ("cloth.collision" in the config).
 struct BodyCollisionParams {
   float thickness = 0.004f;     ///< the cloth is kept this far outside the body, m
   float searchRadius = 0.02f;   ///< re-search after moving this far since the search, m
   float friction = 0.3f;        ///< Coulomb coefficient mu on the relative velocity
+
+  /// @brief Reads "cloth.collision"; out-of-range values throw UsageError naming the key.
+  static BodyCollisionParams fromConfig(const Config& config);
 };
 
 /// @brief Closest point on triangle (a, b, c) to @p p (Ericson 2005, "Real-Time Collision

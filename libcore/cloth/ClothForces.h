@@ -94,6 +94,18 @@ inline double stretchEnergy(double length, double restLength, double k) {
 // magnitude M = w d_alpha, not Bridson's |e|^2 / (|N1| + |N2|) sin(theta/2) scaling. The
 // gradients sum to zero and are rotation invariant, so a hinge conserves linear and
 // angular momentum. Collapsed faces (|N|^2 < 1e-24) are clamped instead of dividing by 0.
+//
+// Numerical guard (a documented deviation): |grad_2| = 1/h1 grows without bound as face 1
+// collapses (h1 -> 0), and with it the hinge's stiffness w/h1^2, so a triangle crushed in
+// an armpit by the body's motion makes explicit integration explode within a few steps at
+// the paper's dt. The kernels therefore floor |N1|^2 and |N2|^2 at gamma^2 times their rest
+// values (gamma = cloth.torsion_lever_floor, 1 by default), so |grad_2| = |e| |N1| /
+// max(|N1|^2, gamma^2 |N1_rest|^2) <= 1 / (gamma h1_rest): no face is ever stiffer than
+// 1/gamma^2 times at rest, and on a face crushed to a sliver the force fades out with its
+// normal (whose direction is noise by then). Wherever the faces are at least gamma^2 as
+// large as at rest the forces are exactly the gradient above; on smaller ones they are
+// smaller (and no longer an exact gradient). Linear momentum is still conserved
+// (F_0 + F_1 + F_2 + F_3 = 0).
 
 /// @brief atan2 without libm: Abramowitz and Stegun 4.4.49 (a degree-17 odd polynomial on
 /// [0, 1], |error| <= 2e-8 rad, below float rounding) with octant reduction. Branch free,
@@ -133,9 +145,11 @@ inline float dihedralAngle(const Vec3f& x0, const Vec3f& x1, const Vec3f& x2, co
   return fastAtan2(n1.cross(n2).dot(e), e.norm() * n1.dot(n2));
 }
 
-/// @brief grad_k alpha for k = 0..3 (Bridson et al. 2003), finite at flat hinges.
+/// @brief grad_k alpha for k = 0..3 (Bridson et al. 2003), finite at flat hinges; with
+/// floors > 0 on |N1|^2 and |N2|^2 the guarded lever arms described above.
 inline void dihedralAngleGradient(const Vec3f& x0, const Vec3f& x1, const Vec3f& x2,
-                                  const Vec3f& x3, Vec3f grad[4]) {
+                                  const Vec3f& x3, Vec3f grad[4], float minNormalSq1 = 0.0f,
+                                  float minNormalSq2 = 0.0f) {
   const Vec3f e = x1 - x0;
   const Vec3f n1 = e.cross(x2 - x0);
   const Vec3f n2 = (x3 - x0).cross(e);
@@ -143,18 +157,19 @@ inline void dihedralAngleGradient(const Vec3f& x0, const Vec3f& x1, const Vec3f&
   const float el = std::sqrt(e2);
   const float s2 = (x2 - x0).dot(e) / e2;
   const float s3 = (x3 - x0).dot(e) / e2;
-  grad[2] = (-el / std::max(n1.squaredNorm(), 1e-24f)) * n1;
-  grad[3] = (-el / std::max(n2.squaredNorm(), 1e-24f)) * n2;
+  grad[2] = (-el / std::max({n1.squaredNorm(), minNormalSq1, 1e-24f})) * n1;
+  grad[3] = (-el / std::max({n2.squaredNorm(), minNormalSq2, 1e-24f})) * n2;
   grad[0] = -(1.0f - s2) * grad[2] - (1.0f - s3) * grad[3];
   grad[1] = -s2 * grad[2] - s3 * grad[3];
 }
 
 /// @brief Torsion forces F_k = -w wrap(alpha - alpha0) grad_k alpha on the hinge's four
-/// vertices.
+/// vertices (with the lever floors of dihedralAngleGradient).
 inline void torsionForces(const Vec3f& x0, const Vec3f& x1, const Vec3f& x2, const Vec3f& x3,
-                          float restAngle, float w, Vec3f force[4]) {
+                          float restAngle, float w, Vec3f force[4], float minNormalSq1 = 0.0f,
+                          float minNormalSq2 = 0.0f) {
   Vec3f g[4];
-  dihedralAngleGradient(x0, x1, x2, x3, g);
+  dihedralAngleGradient(x0, x1, x2, x3, g, minNormalSq1, minNormalSq2);
   const float m = w * wrapAngle(dihedralAngle(x0, x1, x2, x3) - restAngle);
   for (int k = 0; k < 4; ++k) force[k] = -m * g[k];
 }

@@ -135,7 +135,8 @@ void evalStretchSprings(const StretchSprings& springs, const ClothIncidence& inc
 
 SIMULCAP_CLOTH_CLONES
 void evalTorsionSprings(const TorsionSprings& hinges, const ClothIncidence& incidence,
-                        const Vec4f* x, float k, float w, int begin, int end, Vec4f* forces) {
+                        const Vec4f* x, float k, float w, float leverFloorSq, int begin,
+                        int end, Vec4f* forces) {
   const int nh = hinges.size();
   const int* iv[4] = {hinges.v0.data(), hinges.v1.data(), hinges.v2.data(), hinges.v3.data()};
   const int* ie[4];
@@ -146,6 +147,8 @@ void evalTorsionSprings(const TorsionSprings& hinges, const ClothIncidence& inci
   alignas(64) int padVertex[4][kBatch];
   alignas(64) int padEntry[4][kBatch];
   alignas(64) float padAngle[kBatch], padLength[kBatch], padStretch[kBatch];
+  alignas(64) float padN1[kBatch], padN2[kBatch];
+  alignas(64) float floor1[kBatch], floor2[kBatch];
   // p[3 j + c][i]: coordinate c of hinge vertex j; f likewise for the forces.
   alignas(64) float p[12][kBatch];
   alignas(64) float f[12][kBatch];
@@ -156,6 +159,8 @@ void evalTorsionSprings(const TorsionSprings& hinges, const ClothIncidence& inci
     const float* restAngle = hinges.restAngle.data() + base;
     const float* restLength = hinges.edgeRestLength.data() + base;
     const float* stretch = hinges.edgeStretch.data() + base;
+    const float* restN1 = hinges.restNormalSq1.data() + base;
+    const float* restN2 = hinges.restNormalSq2.data() + base;
     for (int j = 0; j < 4; ++j) vj[j] = iv[j] + base, ej[j] = ie[j] + base;
     if (n < kBatch) {
       for (int i = 0; i < kBatch; ++i) {
@@ -164,9 +169,17 @@ void evalTorsionSprings(const TorsionSprings& hinges, const ClothIncidence& inci
         padAngle[i] = hinges.restAngle[h];
         padLength[i] = hinges.edgeRestLength[h];
         padStretch[i] = hinges.edgeStretch[h];
+        padN1[i] = hinges.restNormalSq1[h];
+        padN2[i] = hinges.restNormalSq2[h];
       }
       for (int j = 0; j < 4; ++j) vj[j] = padVertex[j], ej[j] = padEntry[j];
       restAngle = padAngle, restLength = padLength, stretch = padStretch;
+      restN1 = padN1, restN2 = padN2;
+    }
+    for (int i = 0; i < kBatch; ++i) {
+      const float a = leverFloorSq * restN1[i], b = leverFloorSq * restN2[i];
+      floor1[i] = a > 1e-18f ? a : 1e-18f;
+      floor2[i] = b > 1e-18f ? b : 1e-18f;
     }
     for (int i = 0; i < kBatch; i += 4) {
       for (int j = 0; j < 4; ++j)
@@ -191,8 +204,10 @@ void evalTorsionSprings(const TorsionSprings& hinges, const ClothIncidence& inci
       const float moment = w * wrapAngle(fastAtan2(sinTerm, cosTerm) - restAngle[i]);
       const float n1raw = n1x * n1x + n1y * n1y + n1z * n1z;
       const float n2raw = n2x * n2x + n2y * n2y + n2z * n2z;
-      const float n1sq = n1raw > 1e-18f ? n1raw : 1e-18f;  // |N|^2 of a collapsed face
-      const float n2sq = n2raw > 1e-18f ? n2raw : 1e-18f;
+      // Lever floor (ClothForces.h): a crushed face is no stiffer than gamma times rest.
+      const float lo1 = floor1[i], lo2 = floor2[i];  // loaded first: a select, not a branch
+      const float n1sq = n1raw > lo1 ? n1raw : lo1;
+      const float n2sq = n2raw > lo2 ? n2raw : lo2;
       const float inv2 = invEl * invEl;
       const float s2 = (ax * ex + ay * ey + az * ez) * inv2;
       const float s3 = (bx * ex + by * ey + bz * ez) * inv2;

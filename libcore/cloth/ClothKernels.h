@@ -32,8 +32,10 @@ void evalStretchSprings(const StretchSprings& springs, const ClothIncidence& inc
 /// edge: F_j = -w wrap(alpha - alpha0) grad_j alpha on the hinge's vertex j (0, 1 edge;
 /// 2, 3 wings), plus (k/2)(1 - L/l) e on vertex 0 and its negation on vertex 1, written to
 /// entries incidence.hingeEntry.
+/// |N1|^2 and |N2|^2 are floored at leverFloorSq times their rest values (ClothForces.h).
 void evalTorsionSprings(const TorsionSprings& hinges, const ClothIncidence& incidence,
-                        const Vec4f* x, float k, float w, int begin, int end, Vec4f* forces);
+                        const Vec4f* x, float k, float w, float leverFloorSq, int begin,
+                        int end, Vec4f* forces);
 
 /// @brief Everything the vertex pass reads and writes.
 struct VertexPassData {

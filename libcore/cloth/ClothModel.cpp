@@ -208,6 +208,13 @@ void ClothModel::finish() {
     torsion_.restAngle[h] =
         dihedralAngle(x[torsion_.v0[h]], x[torsion_.v1[h]], x[torsion_.v2[h]], x[torsion_.v3[h]]);
   }
+  torsion_.restNormalSq1.resize(nh);
+  torsion_.restNormalSq2.resize(nh);
+  for (int h = 0; h < nh; ++h) {
+    const Vec3f e = x[torsion_.v1[h]] - x[torsion_.v0[h]];
+    torsion_.restNormalSq1[h] = e.cross(x[torsion_.v2[h]] - x[torsion_.v0[h]]).squaredNorm();
+    torsion_.restNormalSq2[h] = (x[torsion_.v3[h]] - x[torsion_.v0[h]]).cross(e).squaredNorm();
+  }
   // The stretching spring on each hinge's edge (the first one, if several).
   std::vector<std::tuple<int, int, int>> keys(ns);  // (lo, hi, spring)
   for (int e = 0; e < ns; ++e) {

@@ -30,6 +30,9 @@ struct StretchSprings {
 struct TorsionSprings {
   std::vector<int> v0, v1, v2, v3;
   std::vector<float> restAngle;  ///< signed rest dihedral angle alpha0, rad
+  /// |N1|^2 and |N2|^2 at rest (N = twice the area times the normal, ClothForces.h): the
+  /// torsion lever floor (ClothParams::torsionLeverFloor) is relative to these.
+  std::vector<float> restNormalSq1, restNormalSq2;
   std::vector<int> edgeSpring;
   std::vector<float> edgeRestLength, edgeStretch;
   int size() const { return static_cast<int>(v0.size()); }

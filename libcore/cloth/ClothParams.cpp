@@ -46,13 +46,13 @@ ClothIntegrator parseIntegrator(const std::string& s) {
   if (s == integratorName(ClothIntegrator::kSymplecticEuler)) {
     return ClothIntegrator::kSymplecticEuler;
   }
-  if (s == integratorName(ClothIntegrator::kXpbd) ||
-      s == integratorName(ClothIntegrator::kImplicitEuler)) {
+  if (s == integratorName(ClothIntegrator::kXpbd)) return ClothIntegrator::kXpbd;
+  if (s == integratorName(ClothIntegrator::kImplicitEuler)) {
     throw UsageError("config key \"cloth.integrator\": \"" + s +
-                     "\" is planned but not implemented yet (available: symplectic_euler)");
+                     "\" is planned but not implemented yet (available: symplectic_euler, xpbd)");
   }
   throw UsageError("config key \"cloth.integrator\": unknown value \"" + s +
-                   "\" (expected symplectic_euler)");
+                   "\" (expected symplectic_euler or xpbd)");
 }
 
 template <class T>
@@ -86,7 +86,10 @@ ClothParams ClothParams::fromConfig(const Config& config, const std::string& mat
   p.dampingMode = parseDampingMode(config.get<std::string>("cloth.damping_mode"));
   p.damping = config.get<float>("cloth.damping");
   p.gravity = config.get<float>("cloth.gravity_m_s2");
+  p.torsionLeverFloor = config.get<float>("cloth.torsion_lever_floor");
   p.integrator = parseIntegrator(config.get<std::string>("cloth.integrator"));
+  p.xpbdSubsteps = config.get<int>("cloth.xpbd_substeps");
+  p.xpbdIterations = config.get<int>("cloth.xpbd_iterations");
   const std::string problem = p.validate();
   if (!problem.empty()) throw UsageError("config: " + problem);
   return p;
@@ -126,7 +129,14 @@ std::string ClothParams::validate() const {
     return "cloth.damping must be < 1 for damping_mode per_step, got " + str(damping);
   }
   if (!nonNegative(gravity)) return "cloth.gravity_m_s2 must be >= 0, got " + str(gravity);
-  if (integrator != ClothIntegrator::kSymplecticEuler) {
+  if (!nonNegative(torsionLeverFloor)) {
+    return "cloth.torsion_lever_floor must be >= 0, got " + str(torsionLeverFloor);
+  }
+  if (xpbdSubsteps < 1) return "cloth.xpbd_substeps must be >= 1, got " + str(xpbdSubsteps);
+  if (xpbdIterations < 1) {
+    return "cloth.xpbd_iterations must be >= 1, got " + str(xpbdIterations);
+  }
+  if (integrator == ClothIntegrator::kImplicitEuler) {
     return std::string("cloth.integrator \"") + integratorName(integrator) +
            "\" is not implemented yet";
   }

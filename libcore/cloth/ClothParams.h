@@ -28,8 +28,9 @@ enum class ClothIntegrator {
   /// Explicit symplectic Euler, v += a dt then x += v dt (Sec. 4.2.1; the paper's
   /// "explicit Euler", in the order that is stable at its constants).
   kSymplecticEuler,
-  /// Planned: XPBD (Macklin et al. 2016) on the same stretch and dihedral constraints, a
-  /// second, independent scheme for ground truth. Not implemented yet.
+  /// XPBD (Macklin et al. 2016) with small substeps (Macklin et al. 2019) on the same
+  /// stretch and dihedral constraints, a second, independent scheme for ground truth
+  /// (ClothXpbd.h; xpbdSubsteps, xpbdIterations).
   kXpbd,
   /// Planned: linearly implicit (backward) Euler (Baraff and Witkin 1998). Not
   /// implemented yet.
@@ -52,7 +53,15 @@ struct ClothParams {
   DampingMode dampingMode = DampingMode::kForce;
   float damping = 0.1f;   ///< c; its unit depends on dampingMode
   float gravity = 9.81f;  ///< m/s^2; the direction is given to the solver
+  /// gamma: a torsion spring's lever arms are never shorter than gamma times their rest
+  /// heights (a numerical guard, ClothForces.h; 0 = the exact gradient everywhere).
+  float torsionLeverFloor = 1.0f;
   ClothIntegrator integrator = ClothIntegrator::kSymplecticEuler;
+  /// XPBD substeps per time step dt (substeps per frame: stepsPerFrame * xpbdSubsteps)
+  int xpbdSubsteps = 1;
+  /// XPBD Gauss-Seidel sweeps over all constraints per substep (ClothXpbd.h: one leaves
+  /// rest shapes ~(omega h)^2 too stretched, two remove that)
+  int xpbdIterations = 1;
 
   /// @brief Reads the "cloth" section; the material is cloth.material unless @p material
   /// is given. Unknown names and out-of-range values throw UsageError naming the key.

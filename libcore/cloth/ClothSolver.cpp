@@ -12,6 +12,7 @@
 #include "base/Error.h"
 #include "cloth/ClothForces.h"
 #include "cloth/ClothKernels.h"
+#include "cloth/ClothXpbd.h"
 
 namespace simulcap {
 
@@ -74,12 +75,24 @@ ClothSolver::ClothSolver(ClothModel model, const ClothParams& params)
   setGravityDirection(Vec3f(0, 0, -1));
   forces_.assign(model_.incidence().entryCount(), Vec4f::Zero());
   xNext_.assign(n, Vec4f::Zero());
+  if (params_.integrator == ClothIntegrator::kXpbd) {
+    xpbd_ = std::make_unique<XpbdClothStepper>(model_, params_);
+    invMass_ = XpbdClothStepper::inverseMasses(model_, pinned_);
+  }
 }
+
+ClothSolver::~ClothSolver() = default;
+
+const std::vector<Vec4f>& ClothSolver::previousPositions() const {
+  return xpbd_ ? xpbd_->previousPositions() : xNext_;
+}
+ClothSolver::ClothSolver(ClothSolver&&) noexcept = default;
 
 void ClothSolver::updateVertexCoefficients(int v) {
   const float m = model_.masses()[v];
   const bool free = !pinned_[v];
   invMassDt_[v] = free ? params_.dt / m : 0.0f;
+  if (!invMass_.empty()) invMass_[v] = free ? 1.0f / m : 0.0f;
   dampForce_[v] = 0.0f;
   keep_[v] = 1.0f;
   if (!free) return;
@@ -200,6 +213,11 @@ void ClothSolver::step() {
     case ClothIntegrator::kSymplecticEuler:
       stepSymplecticEuler();
       break;
+    case ClothIntegrator::kXpbd:
+      if (!xpbd_->step(state_, params_.dt, invMass_, gravity_)) {
+        throwDiverged(xpbd_->previousPositions());
+      }
+      break;
     default:
       throw UsageError(std::string("cloth integrator \"") + integratorName(params_.integrator) +
                        "\" is not implemented yet");
@@ -217,6 +235,7 @@ void ClothSolver::stepSymplecticEuler() {
   const int parts = partCount(n);
   partOk_.assign(parts, 1);  // no allocation after the first step
   const float k = params_.stretchK, w = params_.torsionW;
+  const float floorSq = params_.torsionLeverFloor * params_.torsionLeverFloor;
   Vec4f* forces = forces_.data();
 
   // 1. Element pass: every spring and hinge writes only its own entries.
@@ -224,7 +243,7 @@ void ClothSolver::stepSymplecticEuler() {
     const int s0 = partBegin(ns, part, parts), s1 = partBegin(ns, part + 1, parts);
     if (s1 > s0) evalStretchSprings(springs, inc, x, k, s0, s1, forces);
     const int h0 = partBegin(nh, part, parts), h1 = partBegin(nh, part + 1, parts);
-    if (h1 > h0) evalTorsionSprings(hinges, inc, x, k, w, h0, h1, forces);
+    if (h1 > h0) evalTorsionSprings(hinges, inc, x, k, w, floorSq, h0, h1, forces);
   });
 
   // 2. Vertex pass: gather, integrate into the second position buffer.

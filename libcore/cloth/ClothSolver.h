@@ -19,6 +19,7 @@
 /// the force entries it wrote itself (with load-balancing partitioners the entries
 /// travel between cores every step and two threads are no faster than one).
 
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -53,11 +54,17 @@ struct ClothEnergy {
   double total() const { return kinetic + stretch + torsion + gravity; }
 };
 
+class XpbdClothStepper;
+
+/// With integrator "xpbd" a step of dt is XpbdClothStepper's (ClothXpbd.h): its substeps
+/// run inside step(), so hooks and pins see the same step protocol for both schemes.
 class ClothSolver {
  public:
   /// @brief Starts at rest: positions = rest positions, velocities and F_m zero, gravity
   /// along -z, nothing pinned. Throws UsageError for invalid @p params.
   ClothSolver(ClothModel model, const ClothParams& params);
+  ~ClothSolver();
+  ClothSolver(ClothSolver&&) noexcept;
 
   /// @brief The setup (rest state, springs, hinges, masses).
   const ClothModel& model() const { return model_; }
@@ -89,7 +96,7 @@ class ClothSolver {
   /// @brief Positions at the start of the last step (valid from its end until the next
   /// step begins): with state().x the segment each vertex moved along in that step, for
   /// continuous collision detection in an afterStep hook, without a copy.
-  const std::vector<Vec4f>& previousPositions() const { return xNext_; }
+  const std::vector<Vec4f>& previousPositions() const;
 
   // --- Gravity ----------------------------------------------------------------------
   /// @brief Gravity acts along @p direction (normalised here; the pipeline passes the
@@ -178,6 +185,10 @@ class ClothSolver {
   std::vector<Vec4f> forces_;  ///< per-vertex force entries (ClothIncidence)
   std::vector<Vec4f> xNext_;
   std::vector<char> partOk_;
+
+  // XPBD (integrator "xpbd"): the stepper and 1/m with 0 for pinned vertices.
+  std::unique_ptr<XpbdClothStepper> xpbd_;
+  std::vector<float> invMass_;
 
   long frame_ = 0;        ///< frames completed
   long totalSteps_ = 0;   ///< steps completed

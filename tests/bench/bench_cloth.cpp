@@ -104,7 +104,7 @@ void BM_ClothKernel(benchmark::State& state) {
     if (kind == 0) {
       evalStretchSprings(m.stretchSprings(), inc, x, 1300.0f, 0, nFree, forces.data());
     } else if (kind == 1) {
-      evalTorsionSprings(m.torsionSprings(), inc, x, 1300.0f, 0.1f, 0, m.torsionSprings().size(),
+      evalTorsionSprings(m.torsionSprings(), inc, x, 1300.0f, 0.1f, 1.0f, 0, m.torsionSprings().size(),
                          forces.data());
     } else {
       integrateVertices(d, 0, solver.vertexCount());

@@ -7,8 +7,8 @@
 // culling is not fast enough yet; see libcore/cloth/README.md).
 //
 // Target: <= 7 ms per frame on 2 CPU cores (the paper: 14 ms on a TITAN Xp).
-// The garments start in the rest T-pose they were made in; the body moves from the rest
-// pose to the walk's first pose over 30 frames ("dressing") and the cloth settles 10 more.
+// Start (GarmentDressing.h, not timed): the rest-pose garments are skinned to the walk's
+// first pose, pushed out of the body and settled for 30 frames on the still body.
 // Run with --benchmark_filter=ClothFrame.
 
 #include <benchmark/benchmark.h>
@@ -24,6 +24,7 @@
 #include "cloth/ClothParams.h"
 #include "cloth/ClothSolver.h"
 #include "cloth/Garment.h"
+#include "cloth/GarmentDressing.h"
 
 #ifndef SIMULCAP_CMU_DIR
 #define SIMULCAP_CMU_DIR "../shared/data/cmu-mocap"
@@ -37,7 +38,7 @@ struct Scene {
   BodyModel body;
   TriMesh garments;                        ///< T-shirt + trousers, rest pose
   std::vector<std::vector<Vec3f>> bodyFrames;  ///< posed body per frame
-  std::vector<std::vector<Vec3f>> dressFrames;  ///< body from the rest pose to frame 0
+  std::vector<Vec3f> dressed;  ///< the garments skinned to frame 0
 };
 
 void append(TriMesh& into, const TriMesh& m) {
@@ -61,24 +62,15 @@ const Scene& scene() {
                                         defaultBodyGeneratorJoints(), options);
     const SkinningModel skin = SkinningModel::prepare(sc.body);
     SkinningWorkspace ws(skin);
-    // Dressing: the body moves from the rest T-pose (where the garments were made) to the
-    // walk's first pose over 30 frames, the cloth following through collisions.
-    for (int i = 0; i <= 30; ++i) {
-      const double t = i / 30.0;
-      BodyPose p;
-      for (int k = 0; k < kJointCount; ++k) p.rotations[k] = t * walk.frames[0].rotations[k];
-      p.translation = t * walk.frames[0].translation;
-      skinBody(skin, p, beta, ws);
-      std::vector<Vec3f> b(sc.body.vertexCount());
-      for (int v = 0; v < sc.body.vertexCount(); ++v) b[v] = ws.vertex(v).cast<float>();
-      sc.dressFrames.push_back(std::move(b));
-    }
     for (const BodyPose& pose : walk.frames) {
       skinBody(skin, pose, beta, ws);
       std::vector<Vec3f> b(sc.body.vertexCount());
       for (int v = 0; v < sc.body.vertexCount(); ++v) b[v] = ws.vertex(v).cast<float>();
       sc.bodyFrames.push_back(std::move(b));
     }
+    const GarmentBinding binding = bindGarmentToBody(sc.body, beta, sc.garments);
+    skinBody(skin, walk.frames[0], beta, ws);
+    sc.dressed = skinGarment(binding, ws);
     return sc;
   }();
   return s;
@@ -95,18 +87,15 @@ void BM_ClothFrame_TShirtTrousers_DefaultBodyWalk(benchmark::State& state) {
   ClothSolver solver(ClothModel::fromMesh(sc.garments, params.arealDensity(), "shirt+trousers"),
                      params);
   solver.setGravityDirection(Vec3f(0, -1, 0));  // the body frame is y up, floor at y = 0
-  BodyCollider collider(sc.body.faces, sc.dressFrames[0]);
-  for (const auto& body : sc.dressFrames) {  // dress the body, then settle 10 frames
-    collider.setBodyPositions(body);
-    solver.advanceFrame(collider);
-  }
-  for (int i = 0; i < 10; ++i) solver.advanceFrame(collider);
-  // Known open problem (issue 4): this scene diverges during dressing (kinetic energy of
-  // kilojoules for 4.6 kg of cloth) although the sheet/sphere/capsule tests are stable. The
-  // benchmark reports it instead of timing an exploded simulation.
+  BodyCollider collider(sc.body.faces, sc.bodyFrames[0]);
+  TriMesh firstBody;
+  firstBody.vertices = sc.bodyFrames[0];
+  firstBody.faces = sc.body.faces;
+  dressAndSettle(solver, collider, firstBody, sc.dressed, DressingParams{});
+  // A simulation that blew up would time nothing useful.
   const double kinetic = solver.energy().kinetic;
   if (!(kinetic < 1.0)) {
-    state.SkipWithError(("cloth diverged while dressing the body: kinetic energy " +
+    state.SkipWithError(("cloth not at rest after dressing: kinetic energy " +
                          std::to_string(kinetic) + " J").c_str());
     return;
   }
@@ -125,6 +114,7 @@ void BM_ClothFrame_TShirtTrousers_DefaultBodyWalk(benchmark::State& state) {
   state.counters["cloth_vertices"] = solver.vertexCount();
   state.counters["contacts"] = static_cast<double>(collider.contactCount());
   state.counters["researches_per_frame"] = static_cast<double>(collider.researchesLastFrame());
+  state.counters["kinetic_J"] = solver.energy().kinetic;
 }
 BENCHMARK(BM_ClothFrame_TShirtTrousers_DefaultBodyWalk)
     ->Arg(1)

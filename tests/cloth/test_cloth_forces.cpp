@@ -183,7 +183,8 @@ TEST(ClothForces, KernelsMatchTheReferenceFormulas) {
   std::vector<Vec4f> entries(inc.entryCount(), Vec4f::Constant(std::nanf("")));
   evalStretchSprings(m.stretchSprings(), inc, x.data(), k, 0,
                      static_cast<int>(inc.freeSprings.size()), entries.data());
-  evalTorsionSprings(m.torsionSprings(), inc, x.data(), k, w, 0, m.torsionSprings().size(),
+  const float floorSq = 0.81f;  // lever floor 0.9: the jitter crushes some faces below it
+  evalTorsionSprings(m.torsionSprings(), inc, x.data(), k, w, floorSq, 0, m.torsionSprings().size(),
                      entries.data());
   std::vector<Vec3f> reference(m.vertexCount(), Vec3f::Zero());
   const StretchSprings& s = m.stretchSprings();
@@ -197,7 +198,7 @@ TEST(ClothForces, KernelsMatchTheReferenceFormulas) {
     const int v[4] = {t.v0[h], t.v1[h], t.v2[h], t.v3[h]};
     Vec3f f[4];
     torsionForces(toVec3(x[v[0]]), toVec3(x[v[1]]), toVec3(x[v[2]]), toVec3(x[v[3]]),
-                  t.restAngle[h], w, f);
+                  t.restAngle[h], w, f, floorSq * t.restNormalSq1[h], floorSq * t.restNormalSq2[h]);
     for (int j = 0; j < 4; ++j) reference[v[j]] += f[j];
   }
   float scale = 0.0f;

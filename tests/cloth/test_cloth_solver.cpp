@@ -127,7 +127,23 @@ TEST(ClothSolver, EachDampingReadingDecaysAtItsPredictedRate) {
   }
 }
 
+/// The hanging-sheet check below, for any integrator.
+void checkHangingSheet(const ClothParams& p);
+
 TEST(ClothSolver, HangingSheetSettlesToThePredictedStretch) {
+  checkHangingSheet(paperParams("middle"));
+}
+
+TEST(ClothSolver, HangingSheetSettlesToThePredictedStretchWithXpbd) {
+  // The second integrator through the same solver API (pins, advanceFrame): two sweeps
+  // per substep remove XPBD's one-sweep stretch bias (ClothXpbd.h).
+  ClothParams p = paperParams("middle");
+  p.integrator = ClothIntegrator::kXpbd;
+  p.xpbdIterations = 2;
+  checkHangingSheet(p);
+}
+
+void checkHangingSheet(const ClothParams& p) {
   // A sheet of nu x nv squares (h = 2 cm, one diagonal each) hangs in a vertical plane from
   // its pinned top row. At rest the springs crossing the cut below row j carry the weight
   // W_j of all vertices below it. Per square, with vertical strain e_v and sideways strain
@@ -143,7 +159,6 @@ TEST(ClothSolver, HangingSheetSettlesToThePredictedStretch) {
   const int nu = 10, nv = 30;
   const float h = 0.02f;
   const TriMesh mesh = makeClothGrid(nu, nv, h, Vec3f::Zero(), Vec3f::UnitX(), -Vec3f::UnitZ());
-  const ClothParams p = paperParams("middle");
   ClothSolver s(ClothModel::fromMesh(mesh, p.arealDensity()), p);
   for (int i = 0; i <= nu; ++i) s.pin(i);
   for (int n = 0; n < 60; ++n) s.advanceFrame();  // 2 s
@@ -439,7 +454,7 @@ TEST(ClothSolver, RejectsBadParametersAndUnimplementedIntegrators) {
   p.dt = 0.0f;
   EXPECT_THROW(ClothSolver s(m, p), UsageError);
   p = ClothParams();
-  p.integrator = ClothIntegrator::kXpbd;
+  p.integrator = ClothIntegrator::kImplicitEuler;
   EXPECT_THROW(ClothSolver s(m, p), UsageError);
 }
 

@@ -1,0 +1,176 @@
+// Starting a simulation on a posed body (GarmentDressing.h): binding, skinning, pushing out
+// of the body and settling, and the torsion lever guard that keeps crushed faces stable.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "body/BodyMesh.h"
+#include "body/DefaultBody.h"
+#include "body/Skinning.h"
+#include "cloth/BodyCollision.h"
+#include "cloth/ClothForces.h"
+#include "cloth/ClothParams.h"
+#include "cloth/ClothSolver.h"
+#include "cloth/Garment.h"
+#include "cloth/GarmentDressing.h"
+
+namespace {
+
+using namespace simulcap;
+
+struct Fixture {
+  BodyModel body = makeDefaultBody();
+  Eigen::VectorXd beta = Eigen::VectorXd::Zero(body.shapeCount());
+  TriMesh trousers = makeGarment(body, beta, GarmentType::kTrousers);
+  TriMesh shirt = makeGarment(body, beta, GarmentType::kTShirt);
+};
+
+const Fixture& fixture() {
+  static const Fixture f;
+  return f;
+}
+
+/// A stride in the A-pose: the left thigh forward, the right one back, a bent knee.
+BodyPose stridePose() {
+  BodyPose p = aPose(50.0);
+  p.rotations[kLeftHip] = Eigen::Vector3d(-0.5, 0, 0);
+  p.rotations[kRightHip] = Eigen::Vector3d(0.35, 0, 0);
+  p.rotations[kRightKnee] = Eigen::Vector3d(0.6, 0, 0);
+  return p;
+}
+
+std::vector<Vec3f> posed(const GarmentBinding& b, const BodyPose& pose) {
+  const Fixture& f = fixture();
+  const SkinningModel skin = SkinningModel::prepare(f.body);
+  SkinningWorkspace ws(skin);
+  skinBody(skin, pose, f.beta, ws);
+  return skinGarment(b, ws);
+}
+
+TriMesh posedBody(const BodyPose& pose) {
+  const Fixture& f = fixture();
+  return posedBodyMesh(f.body, pose, f.beta);
+}
+
+/// Largest current / rest length over the mesh's edges.
+float maxStretchRatio(const TriMesh& rest, const std::vector<Vec3f>& x) {
+  float worst = 0.0f;
+  for (const Vec3i& t : rest.faces) {
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3];
+      worst = std::max(worst, (x[b] - x[a]).norm() / (rest.vertices[b] - rest.vertices[a]).norm());
+    }
+  }
+  return worst;
+}
+
+TEST(GarmentDressing, BindingWeightsAreNormalisedAndTheRestPoseIsExact) {
+  const Fixture& f = fixture();
+  const GarmentBinding b = bindGarmentToBody(f.body, f.beta, f.trousers);
+  ASSERT_EQ(b.vertexCount(), static_cast<int>(f.trousers.vertices.size()));
+  for (int i = 0; i < b.vertexCount(); ++i) {
+    float sum = 0.0f;
+    for (float w : b.weights[i]) {
+      EXPECT_GE(w, 0.0f);
+      sum += w;
+    }
+    EXPECT_NEAR(sum, 1.0f, 1e-5f) << "vertex " << i;
+  }
+  const std::vector<Vec3f> x = posed(b, BodyPose{});
+  for (int i = 0; i < b.vertexCount(); ++i) {
+    EXPECT_LT((x[i] - f.trousers.vertices[i]).norm(), 1e-5f) << "vertex " << i;
+  }
+  // Trouser legs follow their own legs: a point low on the left leg takes the left knee
+  // or ankle, never a right-leg joint.
+  const std::vector<Vec3f>& v = f.trousers.vertices;
+  const int low = static_cast<int>(
+      std::min_element(v.begin(), v.end(), [](const Vec3f& p, const Vec3f& q) {
+        return p.y() + (p.x() < 0 ? 1.0f : 0.0f) < q.y() + (q.x() < 0 ? 1.0f : 0.0f);
+      }) - v.begin());
+  ASSERT_GT(v[low].x(), 0.0f);  // the body's left side is +x
+  EXPECT_TRUE(b.joints[low][0] == kLeftKnee || b.joints[low][0] == kLeftAnkle)
+      << "joint " << b.joints[low][0];
+}
+
+TEST(GarmentDressing, SmoothedWeightsKeepTheCrotchFromTearing) {
+  // Without smoothing, neighbouring crotch vertices bound to opposite thighs stretch their
+  // edges several times over in a stride; smoothing over the garment keeps them moderate.
+  const Fixture& f = fixture();
+  const BodyPose pose = stridePose();
+  const float raw = maxStretchRatio(f.trousers, posed(bindGarmentToBody(f.body, f.beta, f.trousers, 0), pose));
+  const float smooth = maxStretchRatio(f.trousers, posed(bindGarmentToBody(f.body, f.beta, f.trousers, 10), pose));
+  EXPECT_GT(raw, 2.0f);
+  EXPECT_LT(smooth, 0.75f * raw);
+  EXPECT_LT(smooth, 2.0f);
+}
+
+TEST(GarmentDressing, ResolvePenetrationMovesOnlyTheVerticesInsideOrTooClose) {
+  const TriMesh body = posedBody(BodyPose{});
+  std::vector<Vec3f> pts = {Vec3f(0.0f, 1.2f, 0.0f),   // inside the torso
+                            Vec3f(0.0f, 1.2f, 1.0f)};  // 1 m in front: untouched
+  const int moved = resolveBodyPenetration(body, 0.004f, pts);
+  EXPECT_EQ(moved, 1);
+  EXPECT_EQ(pts[1], Vec3f(0.0f, 1.2f, 1.0f));
+  const std::vector<double> d = signedDistanceToClosedMesh(body, pts);
+  EXPECT_NEAR(d[0], 0.004, 2e-4);
+}
+
+TEST(GarmentDressing, ShirtAndTrousersSettleOnAStrideWithoutPenetration) {
+  // The start of a simulation, on the paper's constants (middle material): skin
+  // to the first pose, push out, settle. It must stay finite and outside the body.
+  const Fixture& f = fixture();
+  TriMesh both = f.shirt;
+  const int offset = static_cast<int>(both.vertices.size());
+  both.vertices.insert(both.vertices.end(), f.trousers.vertices.begin(), f.trousers.vertices.end());
+  for (const Vec3i& t : f.trousers.faces) both.faces.push_back(t + Vec3i::Constant(offset));
+  both.normals.clear();
+  const BodyPose pose = stridePose();
+  const GarmentBinding b = bindGarmentToBody(f.body, f.beta, both);
+  const TriMesh body = posedBody(pose);
+  ClothParams params;
+  ClothSolver solver(ClothModel::fromMesh(both, params.arealDensity()), params);
+  solver.setGravityDirection(Vec3f(0, -1, 0));
+  BodyCollider collider(body.faces, body.vertices);
+  DressingParams dressing;
+  dressing.settleFrames = 10;
+  ASSERT_NO_THROW(dressAndSettle(solver, collider, body, posed(b, pose), dressing));
+  const std::vector<Vec3f> x = solver.positions();
+  const std::vector<double> d = signedDistanceToClosedMesh(body, x);
+  int inside = 0;
+  for (double di : d) inside += di < -0.002 ? 1 : 0;
+  EXPECT_EQ(inside, 0);
+  // Settling: under 0.1 m/s on average (the damping's terminal speed is ~0.1 m/s).
+  const double kinetic = solver.energy().kinetic;
+  EXPECT_LT(kinetic, 0.5 * solver.model().totalMass() * 0.1 * 0.1);
+}
+
+TEST(TorsionLeverFloor, CrushedFacesGetBoundedForces) {
+  // A flat hinge of 2 cm edges (wing heights 1.7 cm) whose wing x2 is pushed onto the
+  // shared edge and folded a little: the exact gradient is 1/h, about 10^6 times the rest
+  // lever. With the floor |N1|^2 >= |N1_rest|^2 the force is e |N1| / max(|N1|^2, floor) <=
+  // w |d_alpha| / h_rest, and fades as the face (and its normal) vanishes.
+  const Vec3f x0(0, 0, 0), x1(0.02f, 0, 0), x3(0.01f, -0.017f, 0);
+  const Vec3f rest2(0.01f, 0.017f, 0);
+  const Vec3f e = x1 - x0;
+  const float restSq1 = e.cross(rest2 - x0).squaredNorm();
+  const float restSq2 = (x3 - x0).cross(e).squaredNorm();
+  for (const float h : {0.017e-6f, 0.017e-3f, 0.5f * 0.017f}) {
+    const Vec3f crushed(0.01f, h, h);  // height ~1.4 h over the edge, folded by 45 degrees
+    Vec3f exact[4], guarded[4];
+    torsionForces(x0, x1, crushed, x3, 0.0f, 0.05f, exact);
+    torsionForces(x0, x1, crushed, x3, 0.0f, 0.05f, guarded, restSq1, restSq2);
+    const float wd = 0.05f * std::abs(wrapAngle(dihedralAngle(x0, x1, crushed, x3)));
+    ASSERT_GT(wd, 0.01f);
+    const float bound = wd / 0.017f;
+    EXPECT_NEAR(exact[2].norm(), wd / (std::sqrt(2.0f) * h), 1e-3f * wd / h) << "h " << h;
+    EXPECT_LE(guarded[2].norm(), 1.001f * bound) << "h " << h;
+    EXPECT_NEAR(guarded[3].norm(), exact[3].norm(), 1e-5f * bound);  // the intact face
+    Vec3f sum = Vec3f::Zero();
+    for (const Vec3f& g : guarded) sum += g;
+    EXPECT_LT(sum.norm(), 1e-5f * bound);  // momentum still conserved
+  }
+}
+
+}  // namespace
