@@ -96,6 +96,10 @@ int BodyCollider::contactCount() const {
 }
 
 void BodyCollider::buildGrid() {
+  // The grid holds each triangle's box swept over the frame (it contains the triangle at
+  // every alpha), in cells of about the search radius: a triangle sits in few cells unless
+  // it moves fast, so the cost of a query follows the motion near it, not the fastest
+  // part of the body.
   float maxMove = 0.0f;
   Vec3f lo = Vec3f::Constant(std::numeric_limits<float>::max()), hi = -lo;
   for (std::size_t j = 0; j < cur_.size(); ++j) {
@@ -103,9 +107,11 @@ void BodyCollider::buildGrid() {
     lo = lo.cwiseMin(prev_[j]).cwiseMin(cur_[j]);
     hi = hi.cwiseMax(prev_[j]).cwiseMax(cur_[j]);
   }
+  maxMove_ = maxMove;
   cutoff_ = params_.searchRadius + params_.thickness + maxMove;
-  // Cells of the cutoff's size (a query visits 3^3 cells or so), fewer than ~2M cells.
-  cellSize_ = cutoff_;
+  // Cells of about the search radius (a query with a cached contact visits a handful),
+  // fewer than ~2M cells.
+  cellSize_ = std::max(params_.searchRadius, 1e-3f);
   const Vec3f ext = hi - lo;
   for (;;) {
     double cells = 1.0;
@@ -122,16 +128,22 @@ void BodyCollider::buildGrid() {
   const int nTri = static_cast<int>(faces_.size());
   triCellLo_.resize(3 * nTri);
   triCellHi_.resize(3 * nTri);
+  triFrame_.resize(nTri);
   cellStart_.assign(nCells + 1, 0);
   auto cellOf = [&](float x, int a) {
     return std::clamp(static_cast<int>((x - gridMin_[a]) * invCell_), 0, dims_[a] - 1);
   };
   for (int t = 0; t < nTri; ++t) {
-    Vec3f bl = prev_[faces_[t][0]], bh = bl;
-    for (int k = 0; k < 3; ++k) {
-      bl = bl.cwiseMin(prev_[faces_[t][k]]).cwiseMin(cur_[faces_[t][k]]);
-      bh = bh.cwiseMax(prev_[faces_[t][k]]).cwiseMax(cur_[faces_[t][k]]);
-    }
+    const Vec3i& f = faces_[t];
+    TriangleFrame& tf = triFrame_[t];
+    tf.a0 = prev_[f[0]], tf.b0 = prev_[f[1]], tf.c0 = prev_[f[2]];
+    tf.a1 = cur_[f[0]], tf.b1 = cur_[f[1]], tf.c1 = cur_[f[2]];
+    tf.lo0 = tf.a0.cwiseMin(tf.b0).cwiseMin(tf.c0);
+    tf.hi0 = tf.a0.cwiseMax(tf.b0).cwiseMax(tf.c0);
+    tf.lo1 = tf.a1.cwiseMin(tf.b1).cwiseMin(tf.c1);
+    tf.hi1 = tf.a1.cwiseMax(tf.b1).cwiseMax(tf.c1);
+    const Vec3f bl = tf.lo0.cwiseMin(tf.lo1);
+    const Vec3f bh = tf.hi0.cwiseMax(tf.hi1);
     for (int a = 0; a < 3; ++a) {
       triCellLo_[3 * t + a] = cellOf(bl[a], a);
       triCellHi_[3 * t + a] = cellOf(bh[a], a);
@@ -142,46 +154,78 @@ void BodyCollider::buildGrid() {
           ++cellStart_[(z * dims_[1] + y) * dims_[0] + x + 1];
   }
   for (int c = 0; c < nCells; ++c) cellStart_[c + 1] += cellStart_[c];
-  cellTris_.resize(cellStart_[nCells]);
+  cellEntries_.resize(cellStart_[nCells]);
   // Fill with a running cursor per cell, triangles in increasing order.
   std::vector<int>& cursor = fillCursor_;
   cursor.assign(cellStart_.begin(), cellStart_.end() - 1);
   for (int t = 0; t < nTri; ++t) {
+    const TriangleFrame& tf = triFrame_[t];
+    CellEntry e;
+    for (int a = 0; a < 3; ++a) {
+      e.lo[a] = std::min(tf.lo0[a], tf.lo1[a]);
+      e.hi[a] = std::max(tf.hi0[a], tf.hi1[a]);
+    }
+    e.tri = t;
     for (int z = triCellLo_[3 * t + 2]; z <= triCellHi_[3 * t + 2]; ++z)
       for (int y = triCellLo_[3 * t + 1]; y <= triCellHi_[3 * t + 1]; ++y)
         for (int x = triCellLo_[3 * t]; x <= triCellHi_[3 * t]; ++x)
-          cellTris_[cursor[(z * dims_[1] + y) * dims_[0] + x]++] = t;
+          cellEntries_[cursor[(z * dims_[1] + y) * dims_[0] + x]++] = e;
   }
 }
 
-int BodyCollider::search(const Vec3f& p, float alpha, Vec3f& bary) const {
+int BodyCollider::search(const Vec3f& p, float alpha, Vec3f& bary, int hint) const {
+  // The closest triangle of the body at alpha within the cutoff (ties: the lower index).
+  // A triangle closer than r to p at any alpha has its swept box within r of p, so only
+  // the cells there need a visit. The hint's distance (usually a few millimetres: last
+  // frame's triangle) makes that region small; it never changes the result, only how
+  // much is visited.
+  int best = -1;
+  float bestD2 = cutoff_ * cutoff_;
+  const float beta = 1.0f - alpha;
+  auto test = [&](int t) {
+    const TriangleFrame& tf = triFrame_[t];
+    Vec3f b;
+    // The same arithmetic as bodyVertex: (1 - alpha) B0 + alpha B1.
+    const Vec3f q = closestPointOnTriangle(p, beta * tf.a0 + alpha * tf.a1,
+                                           beta * tf.b0 + alpha * tf.b1,
+                                           beta * tf.c0 + alpha * tf.c1, b);
+    const float d2 = (q - p).squaredNorm();
+    if (d2 < bestD2 || (d2 == bestD2 && (best < 0 || t < best))) bestD2 = d2, best = t, bary = b;
+  };
+  if (hint >= 0) test(hint);
+  const float reach = std::sqrt(bestD2);
   int lo[3], hi[3];
   for (int a = 0; a < 3; ++a) {
-    const float l = (p[a] - cutoff_ - gridMin_[a]) * invCell_;
-    const float h = (p[a] + cutoff_ - gridMin_[a]) * invCell_;
-    if (h < 0.0f || l >= static_cast<float>(dims_[a])) return -1;
+    const float l = (p[a] - reach - gridMin_[a]) * invCell_;
+    const float h = (p[a] + reach - gridMin_[a]) * invCell_;
+    if (h < 0.0f || l >= static_cast<float>(dims_[a])) return best;
     lo[a] = std::max(0, static_cast<int>(l));
     hi[a] = std::min(dims_[a] - 1, static_cast<int>(h));
   }
-  int best = -1;
-  float bestD2 = cutoff_ * cutoff_;
   for (int z = lo[2]; z <= hi[2]; ++z)
     for (int y = lo[1]; y <= hi[1]; ++y)
       for (int x = lo[0]; x <= hi[0]; ++x) {
         const int c = (z * dims_[1] + y) * dims_[0] + x;
         for (int i = cellStart_[c]; i < cellStart_[c + 1]; ++i) {
-          const int t = cellTris_[i];
-          if (t == best) continue;
-          const Vec3i& f = faces_[t];
-          Vec3f b;
-          const Vec3f q = closestPointOnTriangle(p, bodyVertex(f[0], alpha),
-                                                 bodyVertex(f[1], alpha),
-                                                 bodyVertex(f[2], alpha), b);
-          const float d2 = (q - p).squaredNorm();
-          // Ties go to the lower index, so the result does not depend on visiting order.
-          if (d2 < bestD2 || (d2 == bestD2 && best >= 0 && t < best)) {
-            bestD2 = d2, best = t, bary = b;
+          const CellEntry& e = cellEntries_[i];
+          if (e.tri == best) continue;
+          // Lower bounds of the distance from p to triangle t at alpha (strictly farther
+          // than the best so far: skip; ties are still tested). First the swept box (read
+          // in sequence from the cell)...
+          float d2 = 0.0f;
+          for (int a = 0; a < 3; ++a) {
+            const float g = std::max({e.lo[a] - p[a], p[a] - e.hi[a], 0.0f});
+            d2 += g * g;
           }
+          if (d2 > bestD2) continue;
+          // ...then the box at alpha, inside the interpolation of the start and end boxes.
+          if (alpha > 0.0f) {
+            const TriangleFrame& tf = triFrame_[e.tri];
+            const Vec3f lo = beta * tf.lo0 + alpha * tf.lo1, hi = beta * tf.hi0 + alpha * tf.hi1;
+            const Vec3f below = (lo - p).cwiseMax(0.0f), above = (p - hi).cwiseMax(0.0f);
+            if ((below + above).squaredNorm() > bestD2 * 1.0001f + 1e-12f) continue;
+          }
+          test(e.tri);
         }
       }
   return best;
@@ -189,7 +233,7 @@ int BodyCollider::search(const Vec3f& p, float alpha, Vec3f& bary) const {
 
 void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha) {
   Vec3f b;
-  const int t = search(x, alpha, b);
+  const int t = search(x, alpha, b, tri_[v]);
   tri_[v] = t;
   if (t < 0) {
     offset_[v] = x;
@@ -204,7 +248,7 @@ void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha) {
 
 void BodyCollider::beginFrame(ClothSolver& s) {
   const int n = s.vertexCount();
-  tri_.resize(n);
+  tri_.resize(n, -1);  // last frame's triangles stay as search hints
   bary_.resize(n);
   offset_.resize(n);
   researched_.assign(n, 0);

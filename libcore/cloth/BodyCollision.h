@@ -10,9 +10,10 @@
 /// alpha B1 with alpha = solver.bodyAlpha(s).
 ///
 /// Once per frame (beginFrame) every cloth vertex x searches its closest body point within
-/// the cutoff R = searchRadius + thickness + max_j |B1_j - B0_j| (a uniform grid over the
-/// triangles' boxes swept over the frame) and caches the triangle t and the barycentric
-/// coordinates (b0, b1, b2) of that point. In each step the contact plane moves with the
+/// the cutoff R = searchRadius + thickness + max_j |B1_j - B0_j| (a uniform grid of cells
+/// of about searchRadius over the triangles' boxes swept over the frame; last frame's
+/// triangle, tried first, keeps the visited region to a few cells) and caches the
+/// triangle t and the barycentric coordinates (b0, b1, b2) of that point. In each step the contact plane moves with the
 /// interpolated body:
 ///
 ///   p(alpha) = sum_k b_k B_tk(alpha),   n(alpha) = normalize((B_t1 - B_t0) x (B_t2 - B_t0))
@@ -26,7 +27,7 @@
 /// searchRadius at all: the cutoff then guarantees the body cannot reach it in the frame).
 ///
 /// Why a uniform grid and no CGAL AABB tree: the triangles move every frame, so the
-/// structure is rebuilt per frame; a counting-sort grid is O(n) to build into arrays whose
+/// structure is cellEntries_), rebuilt per frame. a counting-sort grid is O(n) to build into arrays whose
 /// capacity is kept, and the queries only need the fixed cutoff R.
 ///
 /// Every vertex is handled independently (TBB over vertices, no shared writes), so the
@@ -91,10 +92,17 @@ class BodyCollider {
   /// @brief Vertices with a cached contact now.
   int contactCount() const;
 
- private:
+  /// @brief Builds this frame's search grid (beginFrame does; for tests and tools).
   void buildGrid();
-  /// Closest triangle to @p p within cutoff_ with the body at @p alpha; -1 if none.
-  int search(const Vec3f& p, float alpha, Vec3f& bary) const;
+  /// @brief Closest body triangle to @p p within the frame's cutoff with the body at
+  /// @p alpha (after buildGrid), its barycentrics in @p bary; -1 if none (ties: the lowest
+  /// index). @p hint (a triangle or -1) is tried first: it only speeds the search up (its
+  /// distance bounds the others'), never changes the result.
+  int search(const Vec3f& p, float alpha, Vec3f& bary, int hint = -1) const;
+  /// @brief The frame's search cutoff (valid after buildGrid).
+  float cutoff() const { return cutoff_; }
+
+ private:
   Vec3f bodyVertex(int j, float alpha) const {
     return (1.0f - alpha) * prev_[j] + alpha * cur_[j];
   }
@@ -105,12 +113,27 @@ class BodyCollider {
   BodyCollisionParams params_;
   float cutoff_ = 0.0f;
 
-  // Uniform grid (CSR: cellStart_ of size cells + 1, cellTris_), rebuilt per frame.
+  // Uniform grid (CSR: cellStart_ of size cells + 1, cellEntries_), rebuilt per frame.
   Vec3f gridMin_ = Vec3f::Zero();
   float cellSize_ = 1.0f, invCell_ = 1.0f;
   int dims_[3] = {1, 1, 1};
-  std::vector<int> cellStart_, cellTris_;
+  std::vector<int> cellStart_;
   std::vector<int> triCellLo_, triCellHi_;  // 3 ints each per triangle
+  /// A grid entry: the triangle's box swept over the frame, copied into the cell lists so
+  /// that a query reads them in sequence.
+  struct CellEntry {
+    float lo[3], hi[3];
+    int tri;
+  };
+  /// Per triangle, contiguous: corners at the frame start and end, and its box at the end
+  /// (the box at alpha lies within the interpolation of the two boxes).
+  struct TriangleFrame {
+    Vec3f a0, b0, c0, a1, b1, c1;
+    Vec3f lo0, hi0, lo1, hi1;
+  };
+  std::vector<CellEntry> cellEntries_;
+  std::vector<TriangleFrame> triFrame_;
+  float maxMove_ = 0.0f;
   std::vector<int> fillCursor_;
 
   // Per cloth vertex cache.

@@ -19,20 +19,20 @@
 /// of impact. A discrete test at t = 1 misses a vertex that crossed a triangle within the
 /// step; this one does not.
 ///
-/// ClothSelfCollider runs them as a ClothHooks afterStep over the cloth's own faces and
-/// edges (one model holds all layers). Broad phase: a uniform grid over the triangles'
-/// boxes swept over the step and inflated by eta, rebuilt each pass. Response (Provot 1997
-/// Sec. 4, as an inelastic position/velocity correction): for a hit with weights c_i
-/// (vertex-triangle: 1, -w0, -w1, -w2; edge-edge: (1 - s), s, -(1 - u), -u) along normal n,
-/// the end-of-step relative normal separation d1 = sum c_i x1_i . n is set to sgn(d0) eta
-/// (d0 the separation at the step's start, so the primitives stay on the side they came
-/// from): x1_i += c_i m_i^-1 (sgn(d0) eta - d1) / (sum_j c_j^2 m_j^-1) n and
-/// v_i += that / dt (pinned vertices: m^-1 = 0). Passes repeat (at most maxPasses) until no
-/// hit remains. Serial and in index order: independent of the thread count. Not done: the
-/// fail-safe rigid impact zones of Bridson et al. 2002 Sec. 7.4 when passes run out.
+/// ClothLayerCollider runs them as a ClothHooks between garments (layers): see its comment.
+/// Response (Provot 1997 Sec. 4, as an inelastic position/velocity correction): for a hit
+/// with weights c_i (vertex-triangle: 1, -w0, -w1, -w2; edge-edge: -(1 - s), -s, 1 - u, u)
+/// along normal n, the end-of-step relative normal separation d1 = sum c_i x1_i . n is set
+/// to sigma eta, x1_i += c_i m_i^-1 (sigma eta - d1) / (sum_j c_j^2 m_j^-1) n, and an
+/// approaching relative normal velocity is removed (inelastic impulse; pinned vertices:
+/// m^-1 = 0). sigma = sgn(d0), the side the pair came from (d0 at the step's start), or the
+/// layer order (ClothCcdParams::layerOrder). Not done: the fail-safe rigid impact zones of
+/// Bridson et al. 2002 Sec. 7.4 when the passes run out (counted: unresolvedSteps()).
 
+#include <cstdint>
 #include <vector>
 
+#include "cloth/ClothState.h"
 #include "mesh/TriMesh.h"
 
 namespace simulcap {
@@ -70,52 +70,302 @@ bool edgeEdgeImpact(const Vec3f& x00, const Vec3f& x10, const Vec3f& x20, const 
 float segmentSegmentClosest(const Vec3f& p, const Vec3f& q, const Vec3f& r, const Vec3f& s,
                             float& a, float& b);
 
+
 class ClothSolver;
+class ClothModel;
 
 /// @brief Constants of the cloth-cloth collision.
 struct ClothCcdParams {
   float eta = 0.002f;  ///< the kept separation between layers, m
   int maxPasses = 4;   ///< detection/response passes per step
+  /// Motion a vertex near another layer may make, relative to the common translation of
+  /// the cloth, before it is searched again (m): pairs closer than eta + 2 reach are cached
+  /// (more for far or fast vertices, see the class comment).
+  float reach = 0.005f;
+  /// Largest motion reach: a vertex that leaves its reach has it doubled (up to this) at
+  /// the next full search; it decays by 3/4 per full search towards `reach`.
+  float maxReach = 0.02f;
+  /// How far a vertex's reference position may move by local re-searches (only its own
+  /// pairs searched again, as BodyCollider re-searches a vertex) before a full search, m.
+  float localBudget = 0.01f;
+  /// beginFrame searches in full every this many frames (and whenever the positions were
+  /// changed between frames); in between the cache carries over, kept valid per step.
+  int framesPerSearch = 4;
+  /// Also pairs within one layer (not sharing a vertex). Costly: every vertex is then
+  /// "near" and a fast garment searches often.
+  bool selfCollision = false;
+  /// Higher layer ids lie outside lower ones: where a hit pairs two layers whose surfaces
+  /// are stacked (normals n_A . n_B > layerOrderMinCos), the upper one is put on the
+  /// outside (the normal side) of the lower one, whichever side it came from (this also
+  /// repairs an inversion that comes into contact); elsewhere (opposed surfaces, e.g. a
+  /// sleeve against the hip) the pair stays on the side it came from.
+  bool layerOrder = false;
+  float layerOrderMinCos = 0.0f;
+  /// With the layer order: the lower primitive's inverse masses are scaled by this in the
+  /// response (1: plain mass weighting; 0: only the upper garment moves, as where the body
+  /// holds the lower one, so that the body and the layers do not push a vertex back and
+  /// forth).
+  float lowerLayerWeight = 1.0f;
 };
 
-/// @brief Cloth-cloth continuous collision (vertex-triangle and edge-edge) as a ClothHooks.
-class ClothSelfCollider {
- public:
-  /// @brief Prepares the edge list and grid arrays for the solver's model.
-  ClothSelfCollider(const ClothSolver& s, ClothCcdParams params = {});
+/// @brief Diagnostics of ClothLayerCollider (this frame: since the last beginFrame).
+struct ClothCcdStats {
+  long searches = 0;        ///< candidate searches (1 in beginFrame + re-searches)
+  long vtCandidates = 0;    ///< vertex-triangle pairs cached by the last search
+  long eeCandidates = 0;    ///< edge-edge pairs cached by the last search
+  long correctionSearches = 0;  ///< searches because a correction left a vertex's reach
+  long localSearches = 0;   ///< local re-searches (steps where vertices left their reach)
+  long localVertices = 0;   ///< vertices searched again locally
+  long grownVertices = 0;   ///< vertices whose reach the last search grew (fast motion)
+  long boundTests = 0;      ///< candidates that passed the distance bound
+  long rebases = 0;         ///< candidates whose distance was measured again
+  long narrowTests = 0;     ///< candidates that passed the cheap filters (cubic solved)
+  long hits = 0;            ///< corrections applied
+  long unresolvedSteps = 0; ///< steps whose last pass still corrected something
+  double searchSeconds = 0.0;  ///< wall time in the searches
+  double checkSeconds = 0.0;   ///< wall time in the per-step reach checks
+  double narrowSeconds = 0.0;  ///< wall time in the per-step passes
+};
 
-  /// @brief Nothing.
-  void beginFrame(ClothSolver&) {}
+/// @brief Continuous collision between garments (layers) as a ClothHooks: vertex-triangle
+/// and edge-edge pairs of different layers (Provot 1997; the kernels above), from a cache
+/// of candidate pairs kept across steps and frames, so that a step tests only the pairs
+/// that can touch.
+///
+/// Use: ClothHookPair<BodyCollider, ClothLayerCollider>: it must be the last hook that
+/// moves vertices in afterStep (each step is assumed to start where its afterStep left
+/// the vertices; changes between frames are noticed and searched afresh). Layers: an id
+/// per vertex (e.g. the garment index; a face's vertices share a layer), or the model's
+/// connected components. Pairs within one layer only with ClothCcdParams::selfCollision.
+///
+/// The cache (Bridson et al. 2002 Sec. 6.4's proximity culling, kept over time): every
+/// vertex has a reference position X_i and a reach r_i, and the cache holds every pair
+/// (P, Q) (vertex-triangle, edge-edge) with
+///
+///   d_X(P, Q) <= eta + r_P + r_Q       (r_P = max r_i over P's vertices),
+///
+/// d_X the distance with every vertex at its X. In every step each vertex is checked at the
+/// step's end, |x_i - X_i - u| <= r_i, u a translation common to all vertices (the mean
+/// motion of the vertices in pairs, predicted from the previous step, linear in the step).
+/// Then at any time of the step any pair's points moved relative to each other by at most
+/// r_P + r_Q (u cancels), so a pair outside the cache stays farther than eta apart: only
+/// cached pairs can touch, and the cubic test of those is exact.
+///
+/// Searches. Full (beginFrame, every ClothCcdParams::framesPerSearch frames): X = the
+/// positions; r_i = max(motion reach, 0.45 (D_i - 2 B - eta)) with D_i a lower bound of the
+/// distance from vertex i's one-ring to the other layers (a coarse Chebyshev distance
+/// transform of the layers' triangle boxes and vertices, bit-parallel dilations, cells
+/// >= the longest edge: D_i = (k - 2) cells at k cells) and B = localBudget, so that
+/// vertices far from any other garment (trouser legs, sleeves) may move far. The motion
+/// reach starts at ClothCcdParams::reach, doubles for a vertex that left it (up to
+/// maxReach) and decays by 3/4 per full search. With these reaches a cached pair has
+/// d <= eta + 1.82 (its motion reaches + the largest), so only primitives with D below
+/// that (+ 2 B) enter a uniform grid (per layer, items inflated by their reach), which
+/// pairs them. Local (a step where vertices left their reach, as BodyCollider
+/// re-searches a vertex): those vertices get X_i = their position at the step's start
+/// (less u), their pairs are dropped and their primitives searched again in the grid
+/// (queries grown by B); allowed while every X_i stays within B of its full search, the
+/// vertex was near, and its motion in this step fits the largest motion reach. Otherwise,
+/// and for a vertex that moves more than its reach within one step (its reach grows to
+/// that motion and its pairs are searched against every primitive: rare, e.g. 300 m/s), a
+/// full search at the step's start. verifyCache() checks the invariant by brute force.
+///
+/// A step: the reach check and the path lengths L_i (sum of |step motion - u's|, plus the
+/// corrections) over all vertices; then every cached pair: a bound (its distance at its
+/// base - the path lengths since then > eta: skip), the swept boxes (apart by eta: skip),
+/// the Bernstein signs of the coplanarity cubic (no root: skip), each re-basing the pair on
+/// a lower bound of its distance now; these filters run in parallel over fixed chunks and
+/// only read shared data. The remaining pairs get the cubic and, if hit, the response,
+/// serially in index order (vertex-triangle then edge-edge); further passes test the pairs
+/// of the vertices moved in the last pass. A correction that takes a vertex out of its
+/// reach triggers a local search. Flat arrays kept between frames (no allocation once
+/// warm); results identical for any thread count.
+class ClothLayerCollider {
+ public:
+  /// @brief Layers = connected components of the model's faces, numbered in the order of
+  /// their lowest vertex (an isolated vertex is its own layer).
+  explicit ClothLayerCollider(const ClothSolver& s, ClothCcdParams params = {});
+  /// @brief Layer of every vertex given (size vertexCount(); a face's three vertices must
+  /// share a layer): std::invalid_argument otherwise.
+  ClothLayerCollider(const ClothSolver& s, std::vector<int> layerOfVertex,
+                     ClothCcdParams params = {});
+
+  /// @brief Connected components of @p model's faces (see the first constructor).
+  static std::vector<int> componentLayers(const ClothModel& model);
+
+  /// @brief Static repair of layer inversions, e.g. after dressing garments that were made
+  /// (or skinned) independently: every vertex whose closest triangle of another layer
+  /// within @p depth has stacked normals (as ClothCcdParams::layerOrder) and a closest
+  /// point off that garment's border is put on its side of the layer order at eta: an upper
+  /// vertex on the wrong (inner) side is moved out along the triangle's (pseudo-)normal; a
+  /// lower vertex on the outer side of an upper triangle moves the triangle out instead
+  /// (nothing is pushed towards the body). Repeated up to @p iterations times while
+  /// anything moved; velocities are kept. Returns the number of moves. A teleport, not a
+  /// simulated motion: use it before simulating (the CCD of the next steps keeps the order).
+  int resolveInversions(ClothSolver& s, float depth = 0.03f, int iterations = 8);
+
+  /// @brief Searches the candidate pairs at the current positions (in full every
+  /// framesPerSearch frames or after outside changes to the positions; else the cache,
+  /// checked every step, carries over).
+  void beginFrame(ClothSolver& s);
   /// @brief Nothing.
   void beforeStep(ClothSolver&, int) {}
   /// @brief Detects and resolves crossings between previousPositions() and state().x.
   void afterStep(ClothSolver& s, int step);
-  /// @brief Nothing.
-  void endFrame(ClothSolver&) {}
+  /// @brief Remembers the positions (to notice changes made between frames).
+  void endFrame(ClothSolver& s);
 
   /// @brief The constants.
   const ClothCcdParams& params() const { return params_; }
+  /// @brief The layer of each vertex.
+  const std::vector<int>& layers() const { return layer_; }
   /// @brief Hits resolved since construction (diagnostics).
   long hits() const { return hits_; }
   /// @brief Steps that ended with a hit still unresolved after maxPasses.
   long unresolvedSteps() const { return unresolved_; }
+  /// @brief Candidate searches since construction.
+  long searches() const { return searches_; }
+  /// @brief Counters of the current (or last) frame.
+  const ClothCcdStats& frameStats() const { return frame_; }
+  /// @brief The reach of vertex @p v (as the cache uses it now).
+  float reachOf(int v) const { return reach_[v]; }
+  /// @brief Checks the cache's invariant by brute force (tests; O(primitives^2)): the
+  /// number of pairs that meet the criterion d <= eta + r_P + r_Q in the reference
+  /// configuration but are not cached (0 when correct).
+  long verifyCache() const;
 
  private:
-  void buildGrid(const std::vector<Vec3f>& x0, const std::vector<Vec3f>& x1);
-  bool applyCorrection(ClothSolver& s, const int* idx, const float* c, int n,
-                       const Vec3f& normal);
+  /// A cached pair, with the distance and the vertices' path lengths (L_) at its base
+  /// (the search, or the step where it was last re-based).
+  struct VtPair {
+    int p, a, b, c;  ///< vertex, triangle corners (counter-clockwise)
+    float d;         ///< distance at the base
+    float lb[4];     ///< L_ of p, a, b, c at the base
+    int tri;
+    int holdUntil;   ///< no re-base before this step serial (a resting contact)
+    int vert(int j) const { return j == 0 ? p : j == 1 ? a : j == 2 ? b : c; }
+  };
+  struct EePair {
+    int p, q, r, s;  ///< edge (p, q), edge (r, s)
+    float d;
+    float lb[4];
+    int e1, e2;
+    int holdUntil;
+    int vert(int j) const { return j == 0 ? p : j == 1 ? q : j == 2 ? r : s; }
+  };
+  /// Items (triangles or edges) in a uniform grid, one cell list per layer (CSR over
+  /// layer * cells + cell).
+  struct LayerGrid {
+    std::vector<int> start, items, cursor;
+  };
+
+  void refreshMasses(const ClothSolver& s);
+  void search(const std::vector<Vec4f>& ref, const std::vector<Vec4f>* x1, const Vec4f& u1);
+  void computeDistanceBounds();
+  void buildGrids();
+  void fillGrid(LayerGrid& g, bool triangles);
+  void nearSearch();
+  void fillVertexGrid();
+  void rebuildPairLists();
+  /// Re-references the vertices that left their reach (violated_) at the step's start and
+  /// searches their primitives' pairs again; false if a full search is needed instead.
+  bool localSearch(const std::vector<Vec4f>& X0, const std::vector<Vec4f>& X1);
+  void grownSearch();
+  void addVt(int p, int t, float d);
+  void addEe(int e1, int e2, float d);
+  bool pairAllowed(int layerA, int layerB) const {
+    return layerA != layerB || params_.selfCollision;
+  }
+  int gridLayerOf(int layer) const { return gridLayers_ == 1 ? 0 : layer; }
+  bool cellRange(const Vec4f& lo, const Vec4f& hi, float pad, int* c) const;
+  /// The per-step reach check and path lengths; false if a vertex left its reach.
+  bool checkReach(const std::vector<Vec4f>& x0, const std::vector<Vec4f>& x1);
+  /// One detection/response pass; @p onlyTouched: pairs with a vertex moved last pass.
+  int narrowPass(ClothSolver& s, bool onlyTouched, long pass);
+  struct FilterCounts {
+    long bound = 0, rebases = 0;
+  };
+  /// The cheap tests of a pair (path-length bound, swept boxes, Bernstein signs); true if
+  /// the cubic must decide; else re-bases the pair. Writes nothing but @p k and @p n.
+  bool filterVt(VtPair& k, FilterCounts& n) const;
+  bool filterEe(EePair& k, FilterCounts& n) const;
+  /// The cubic, the response, and an exact re-base.
+  bool exactVt(ClothSolver& s, VtPair& k, long pass);
+  bool exactEe(ClothSolver& s, EePair& k, long pass);
+  /// @p lowerFirst / @p lowerSecond: whether the first / second primitive (vertex or
+  /// edge 1: idx 0 or 0-1; triangle or edge 2: the rest) is the lower layer of an ordered hit.
+  bool respond(ClothSolver& s, const int* idx, const float* c, const Vec3f& normal,
+               int sideHint, long pass, int splitAt, int lowerPart);
+  Vec3f vertexNormal(const std::vector<Vec4f>& x, int v) const;
+  Vec3f edgeNormal(const std::vector<Vec4f>& x, int e) const;
+  int edgeId(int a, int b) const;
 
   ClothCcdParams params_;
+  std::vector<int> layer_;
+  int layerCount_ = 0, gridLayers_ = 1;
   std::vector<Vec3i> faces_;
-  std::vector<int> edges_;  ///< 2 per edge
+  std::vector<int> edges_;       ///< 2 per edge, (min, max)
+  std::vector<int> edgeFaces_;   ///< 2 per edge, -1 if none
+  std::vector<int> vertFaceStart_, vertFaces_;  ///< CSR vertex -> faces
+  std::vector<int> vertEdgeStart_, vertEdges_;  ///< CSR vertex -> edges
+  std::vector<char> borderVertex_;  ///< on a border edge (an edge with one face)
   std::vector<float> invMass_;
-  std::vector<Vec3f> x0_, x1_;  ///< step start / end as 3-vectors (scratch)
+
+  // The cache: reference positions, reaches, pairs.
+  std::vector<Vec4f> ref_;
+  std::vector<float> rmot_;  ///< motion reach, adapted (doubled on a violation)
+  std::vector<float> reach_, reach2_, triReach_, edgeReach_;
+  std::vector<float> dlb_;   ///< lower bound of the one-ring's distance to other layers
+  std::vector<char> grown_, violated_, vertActive_;
+  std::vector<float> meanWeight_;  ///< 1 for the vertices in pairs (the mean motion's)
+  float meanCount_ = 0.0f;
+  std::vector<char> triActive_, edgeActive_, triGrown_, edgeGrown_;
+  std::vector<VtPair> vt_;
+  std::vector<EePair> ee_;
+  Vec4f u0_ = Vec4f::Zero();     ///< the common translation at the last step's end
+  Vec4f uStep_ = Vec4f::Zero();  ///< its predicted change over the next step
+
+  // Per step.
+  const std::vector<Vec4f>* x0_ = nullptr;
+  std::vector<Vec4f>* x1_ = nullptr;
+  Vec4f u1_ = Vec4f::Zero();
+  std::vector<float> pathLength_;  ///< L_i: path relative to the common translation
+  std::vector<long> touched_;  ///< serial of the pass that last moved a vertex, -1
+  std::vector<int> movedNow_, movedLast_;  ///< vertices moved in this / the last pass
+  std::vector<int> vertVtStart_, vertVt_, vertEeStart_, vertEe_;  ///< CSR vertex -> pairs
+  std::vector<long> vtStamp_, eeStamp_;
+  std::vector<int> touchedVt_, touchedEe_, cursor_;
+  std::vector<std::vector<int>> chunkExact_;  ///< per filter chunk: pairs for the cubic
+  std::vector<FilterCounts> chunkCounts_;
+  long passSerial_ = 0;
+  int stepSerial_ = 0;
+  bool outOfReach_ = false;
+
+  // Scratch of the search (capacity kept).
+  std::vector<std::uint64_t> occ_, dilA_, dilB_;
+  std::vector<std::uint8_t> dist_;
+  std::vector<Vec4f> triLo_, triHi_, edgeLo_, edgeHi_;
+  LayerGrid triGrid_, edgeGrid_, vertGrid_;
+  std::vector<int> stamp_, vertStamp_;
+  int stampSerial_ = 0;
+  float rmotMax_ = 0.0f;      ///< the largest motion reach of the last full search
+  float reachGrowth_ = 0.0f;  ///< the most a local search grew a reach since then
+  std::vector<Vec4f> searchRef_;  ///< reference positions at the last full search
+  std::vector<float> pathRef_;    ///< L_ at each vertex's reference (0 at the search)
+  std::vector<int> moved_, movedTris_, movedEdges_;
+  std::vector<char> movedMark_, triMoved_, edgeMoved_;
   Vec3f gridMin_ = Vec3f::Zero();
   float invCell_ = 1.0f;
   int dims_[3] = {1, 1, 1};
-  std::vector<int> cellStart_, cellTris_, cursor_, triCell_;
-  std::vector<Vec3f> triLo_, triHi_;  ///< swept triangle boxes inflated by eta
-  long hits_ = 0, unresolved_ = 0;
+  int cells_ = 1;
+
+  long hits_ = 0, unresolved_ = 0, searches_ = 0;
+  int framesSinceSearch_ = 0;
+  std::vector<Vec4f> lastX_;
+  ClothCcdStats frame_;
 };
+
+/// @brief The former name (one model, all pairs): now a layer collider.
+using ClothSelfCollider = ClothLayerCollider;
 
 }  // namespace simulcap

@@ -439,6 +439,7 @@ TriMesh makeGarment(const BodyModel& body, const Eigen::VectorXd& beta, GarmentT
   TriMesh out = remesh(region, (skirt ? 1.0 : 1.1) * options.edgeLength,
                        options.remeshIterations);
   pushOutside(out, rest, body.faces, std::min(0.005, 0.5 * ease));
+  out = sortVerticesSpatially(out);  // memory order follows space (simulation speed)
   computeVertexNormals(out);
   const std::string problem = validateClothMesh(out);
   if (!problem.empty()) {

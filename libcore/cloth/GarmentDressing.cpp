@@ -147,18 +147,20 @@ std::vector<Vec3f> skinGarment(const GarmentBinding& binding, const SkinningWork
   return out;
 }
 
-int resolveBodyPenetration(const TriMesh& body, float clearance, std::vector<Vec3f>& cloth) {
+std::vector<int> resolveBodyPenetration(const TriMesh& body, float clearance,
+                                        std::vector<Vec3f>& cloth, bool insideOnly) {
   CgalMesh m = toCgal(body.vertices, body.faces);
   AabbTree tree(CGAL::faces(m).first, CGAL::faces(m).second, m);
   tree.accelerate_distance_queries();
   CGAL::Side_of_triangle_mesh<CgalMesh, Kernel> side(tree);
-  int moved = 0;
-  for (Vec3f& v : cloth) {
+  std::vector<int> moved;
+  for (std::size_t i = 0; i < cloth.size(); ++i) {
+    Vec3f& v = cloth[i];
     const Point p(v.x(), v.y(), v.z());
     const auto [c, face] = tree.closest_point_and_primitive(p);
     const double d = std::sqrt(CGAL::squared_distance(p, c));
     const bool inside = side(p) == CGAL::ON_BOUNDED_SIDE;
-    if (!inside && d >= clearance) continue;
+    if (!inside && (insideOnly || d >= clearance)) continue;
     Kernel::Vector_3 dir = inside ? c - p : p - c;
     if (d < 1e-9) {
       const Vec3i& f = body.faces[face.idx()];
@@ -169,7 +171,7 @@ int resolveBodyPenetration(const TriMesh& body, float clearance, std::vector<Vec
     dir = dir / std::sqrt(dir.squared_length());
     const Point q = c + double(clearance) * dir;
     v = Vec3f(float(q.x()), float(q.y()), float(q.z()));
-    ++moved;
+    moved.push_back(static_cast<int>(i));
   }
   return moved;
 }
@@ -191,7 +193,7 @@ DressingParams DressingParams::fromConfig(const Config& config) {
 
 int dressAndSettle(ClothSolver& solver, BodyCollider& collider, const TriMesh& body,
                    std::vector<Vec3f> start, const DressingParams& params) {
-  const int moved = resolveBodyPenetration(body, params.clearance, start);
+  const int moved = static_cast<int>(resolveBodyPenetration(body, params.clearance, start).size());
   solver.setPositions(start);
   for (int i = 0; i < solver.vertexCount(); ++i) solver.setVelocity(i, Vec3f::Zero());
   for (int f = 0; f < params.settleFrames; ++f) solver.advanceFrame(collider);

@@ -61,8 +61,10 @@ struct DressingParams {
 
 /// @brief Moves every cloth vertex that is inside the closed @p body mesh, or closer than
 /// @p clearance to it, out along the direction to its closest body point to @p clearance
-/// (an exact inside test: CGAL ray parity). Returns the number of vertices moved.
-int resolveBodyPenetration(const TriMesh& body, float clearance, std::vector<Vec3f>& cloth);
+/// (an exact inside test: CGAL ray parity). With @p insideOnly, vertices outside the body
+/// stay where they are however close. Returns the indices of the vertices moved.
+std::vector<int> resolveBodyPenetration(const TriMesh& body, float clearance,
+                                        std::vector<Vec3f>& cloth, bool insideOnly = false);
 
 /// @brief The start of a simulation: the cloth is put at @p start (the garments skinned to
 /// the first pose), pushed out of @p body (resolveBodyPenetration), at rest, and simulated

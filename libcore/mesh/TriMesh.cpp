@@ -1,6 +1,8 @@
 #include "mesh/TriMesh.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 
@@ -101,6 +103,54 @@ TriMesh makeQuad(const Vec3f& center, const Vec3f& normal, float size, int n) {
   }
   computeVertexNormals(m);
   return m;
+}
+
+namespace {
+
+/// Spreads the low 10 bits of @p x to every third bit (Morton code helper).
+std::uint32_t spreadBits(std::uint32_t x) {
+  x &= 0x3ffu;
+  x = (x | (x << 16)) & 0x030000ffu;
+  x = (x | (x << 8)) & 0x0300f00fu;
+  x = (x | (x << 4)) & 0x030c30c3u;
+  x = (x | (x << 2)) & 0x09249249u;
+  return x;
+}
+
+}  // namespace
+
+TriMesh sortVerticesSpatially(const TriMesh& mesh) {
+  const int n = static_cast<int>(mesh.vertices.size());
+  if (n == 0) return mesh;
+  Vec3f lo = mesh.vertices[0], hi = lo;
+  for (const Vec3f& v : mesh.vertices) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+  const Vec3f scale = (hi - lo).cwiseMax(Vec3f::Constant(1e-12f)).cwiseInverse() * 1023.0f;
+  std::vector<std::pair<std::uint32_t, int>> keys(n);
+  for (int i = 0; i < n; ++i) {
+    const Vec3f q = (mesh.vertices[i] - lo).cwiseProduct(scale);
+    const auto c = [&](int a) { return static_cast<std::uint32_t>(std::clamp(q[a], 0.0f, 1023.0f)); };
+    keys[i] = {spreadBits(c(0)) | (spreadBits(c(1)) << 1) | (spreadBits(c(2)) << 2), i};
+  }
+  std::stable_sort(keys.begin(), keys.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<int> newIndex(n);
+  TriMesh out;
+  out.vertices.resize(n);
+  if (mesh.hasNormals()) out.normals.resize(n);
+  if (mesh.hasColors()) out.colors.resize(n);
+  for (int k = 0; k < n; ++k) {
+    const int old = keys[k].second;
+    newIndex[old] = k;
+    out.vertices[k] = mesh.vertices[old];
+    if (mesh.hasNormals()) out.normals[k] = mesh.normals[old];
+    if (mesh.hasColors()) out.colors[k] = mesh.colors[old];
+  }
+  out.faces.reserve(mesh.faces.size());
+  for (const Vec3i& f : mesh.faces) out.faces.emplace_back(newIndex[f[0]], newIndex[f[1]], newIndex[f[2]]);
+  std::stable_sort(out.faces.begin(), out.faces.end(), [](const Vec3i& a, const Vec3i& b) {
+    return a.minCoeff() < b.minCoeff();
+  });
+  return out;
 }
 
 }  // namespace simulcap

@@ -29,6 +29,13 @@ struct TriMesh {
 /// @brief Area-weighted vertex normals (unit length; zero for isolated vertices).
 void computeVertexNormals(TriMesh& mesh);
 
+/// @brief Renumbers the vertices in Morton (z-order) of their positions (10 bits per axis
+/// over the bounding box; ties keep the old order) and sorts the faces by their smallest
+/// new index, carrying normals and colours along: neighbours in space become neighbours
+/// in memory, which the per-vertex loops of the simulator and the collision searches
+/// gather from. The surface is unchanged; face orientation is kept.
+TriMesh sortVerticesSpatially(const TriMesh& mesh);
+
 /// @brief Empty string if the mesh is well formed (indices in range, finite positions,
 /// attribute arrays of matching size), else a description of the first problem.
 std::string validateMesh(const TriMesh& mesh);

@@ -1,13 +1,18 @@
 // Collision handling of the mass-spring cloth (libcore/cloth/BodyCollision.h,
 // ClothCcd.h): the closest-point kernel, a sheet dropped on a sphere and on a moving capsule
 // with zero penetrating vertices over 10,000 steps for the three materials, a fast body
-// pushing the cloth, thread-count independence, and the continuous (Provot 1997) tests.
+// pushing the cloth, thread-count independence, and the continuous (Provot 1997) tests:
+// kernels, a vertex at 300 m/s, two sheets on a sphere, two garment-like tubes on a moving
+// capsule (layer order, with a control run without CCD that does cross), fast vertices
+// that leave the cached candidates within a frame, and thread-count independence.
 
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -415,6 +420,259 @@ TEST(ClothCcd, TwoLayersOnASphereStayOrdered) {
   EXPECT_GT(layers.hits(), 0);  // the layers did touch
   std::printf("layers: %ld CCD corrections, %ld steps unresolved after the passes\n",
               layers.hits(), layers.unresolvedSteps());
+}
+
+/// A tube around the x axis (axis from x = -length/2 to length/2), outward normals.
+TriMesh tubeAlongX(float radius, float length, float edge) {
+  TriMesh m = makeClothTube(radius, length, edge, -0.5f * length);
+  for (Vec3f& p : m.vertices) p = Vec3f(p.z(), p.y(), -p.x());  // a rotation about y
+  m.normals.clear();
+  return m;
+}
+
+/// Inner tube (layer 0, "trousers") and outer tube (layer 1, "shirt") around a capsule.
+struct TubeScene {
+  TriMesh capsule = makeCapsuleX(0.08f, 0.3f);
+  TriMesh both;
+  int innerVertices = 0, innerFaces = 0;
+  TubeScene() {
+    const TriMesh inner = tubeAlongX(0.088f, 0.26f, 0.02f);
+    const TriMesh outer = tubeAlongX(0.096f, 0.26f, 0.02f);
+    both = inner;
+    innerVertices = static_cast<int>(inner.vertices.size());
+    innerFaces = static_cast<int>(inner.faces.size());
+    for (const Vec3f& v : outer.vertices) both.vertices.push_back(v);
+    for (const Vec3i& f : outer.faces) both.faces.push_back(f + Vec3i::Constant(innerVertices));
+  }
+  std::vector<int> layers() const {
+    std::vector<int> l(both.vertices.size(), 1);
+    std::fill(l.begin(), l.begin() + innerVertices, 0);
+    return l;
+  }
+  /// The capsule of frame @p frame: sweeping sideways by +-4 cm and rocking by +-0.2 rad.
+  std::vector<Vec3f> capsuleAt(int frame) const {
+    const double pi = 3.14159265358979323846, t = frame / 30.0;
+    const float dy = static_cast<float>(0.04 * std::sin(2 * pi * t));
+    const float ang = static_cast<float>(0.2 * std::sin(2 * pi * 0.5 * t));
+    const Eigen::Matrix3f R = Eigen::AngleAxisf(ang, Vec3f::UnitZ()).toRotationMatrix();
+    std::vector<Vec3f> out(capsule.vertices.size());
+    for (std::size_t j = 0; j < out.size(); ++j) out[j] = R * capsule.vertices[j] + Vec3f(0, dy, 0);
+    return out;
+  }
+};
+
+/// Outer-tube vertices that lie over the inner tube (closest inner point inside a triangle,
+/// within 2 cm) but on the inner side of it (signed distance along that triangle's normal
+/// <= 0); NaN positions count too.
+int layerInversions(const ClothSolver& s, int innerVertices, int innerFaces) {
+  const std::vector<Vec3f> x = s.positions();
+  const std::vector<Vec3i>& faces = s.model().faces();
+  int bad = 0;
+  for (int v = innerVertices; v < s.vertexCount(); ++v) {
+    if (!x[v].allFinite()) {
+      ++bad;
+      continue;
+    }
+    float best = 0.02f * 0.02f;
+    int bt = -1;
+    Vec3f bw, bq;
+    for (int t = 0; t < innerFaces; ++t) {
+      const Vec3i& f = faces[t];
+      Vec3f w;
+      const Vec3f q = closestPointOnTriangle(x[v], x[f[0]], x[f[1]], x[f[2]], w);
+      const float d2 = (q - x[v]).squaredNorm();
+      if (d2 < best) best = d2, bt = t, bw = w, bq = q;
+    }
+    if (bt < 0 || bw.minCoeff() < 1e-3f) continue;  // not over the inner tube
+    const Vec3i& f = faces[bt];
+    const Vec3f n = (x[f[1]] - x[f[0]]).cross(x[f[2]] - x[f[0]]);
+    if ((x[v] - bq).dot(n) <= 0.0f) ++bad;
+  }
+  return bad;
+}
+
+TEST(ClothCcd, GarmentTubesOnAMovingCapsuleStayLayered) {
+  // Two tubes of cloth (2 cm edges, 8 and 16 mm wider than the capsule) fall onto a capsule
+  // that then sweeps and rocks for 60 frames (6000 steps), with body collision first and
+  // then the layer CCD (layer order: the outer tube stays outside the inner one).
+  const TubeScene sc;
+  const ClothParams p = materialParams("middle");
+  auto run = [&](bool ccd, int& inversions, long& hits) {
+    ClothSolver s(ClothModel::fromMesh(sc.both, p.arealDensity()), p);
+    BodyCollider body(sc.capsule.faces, sc.capsule.vertices);
+    ClothCcdParams cp;
+    cp.layerOrder = true;
+    ClothLayerCollider layers(s, sc.layers(), cp);
+    ClothHookPair<BodyCollider, ClothLayerCollider> hooks{body, layers};
+    inversions = 0;
+    for (int frame = 0; frame < 60; ++frame) {
+      body.setBodyPositions(sc.capsuleAt(frame));
+      if (ccd) s.advanceFrame(hooks);
+      else s.advanceFrame(body);
+      if (frame % 3 == 2) inversions += layerInversions(s, sc.innerVertices, sc.innerFaces);
+    }
+    for (int v = 0; v < s.vertexCount(); ++v) EXPECT_TRUE(s.position(v).allFinite()) << v;
+    EXPECT_EQ(countPenetrations(s, sc.capsuleAt(59), sc.capsule.faces, false).inside, 0);
+    hits = layers.hits();
+    if (ccd) {
+      std::printf("tubes: %ld CCD corrections, %ld steps unresolved, %ld searches\n",
+                  layers.hits(), layers.unresolvedSteps(), layers.searches());
+    }
+  };
+  int withCcd = 0, without = 0;
+  long hits = 0, none = 0;
+  run(true, withCcd, hits);
+  run(false, without, none);
+  EXPECT_EQ(withCcd, 0);
+  EXPECT_GT(hits, 0);      // the layers did touch
+  EXPECT_GT(without, 50);  // the control: without the CCD the outer tube sinks into the inner
+  std::printf("outer vertices on the wrong side (summed over 20 checks): %d with CCD, %d without\n",
+              withCcd, without);
+}
+
+/// A pinned 25 x 25 sheet (2 cm) at z = 0 (layer 0) and one free vertex above it (layer 1).
+ClothSolver sheetAndVertex(const Vec3f& start) {
+  ClothParams p;
+  p.gravity = 0.0f;
+  p.damping = 0.0f;
+  const TriMesh sheet = makeClothGrid(24, 24, 0.02f, Vec3f(0, 0, 0));
+  std::vector<Vec3f> x = sheet.vertices;
+  x.push_back(start);
+  std::vector<float> m(x.size(), 0.001f);
+  std::vector<std::pair<int, int>> e;
+  for (const Vec3i& f : sheet.faces) {
+    for (int k = 0; k < 3; ++k) e.emplace_back(std::min(f[k], f[(k + 1) % 3]), std::max(f[k], f[(k + 1) % 3]));
+  }
+  std::sort(e.begin(), e.end());
+  e.erase(std::unique(e.begin(), e.end()), e.end());
+  std::vector<std::array<int, 2>> springs;
+  for (const auto& pr : e) springs.push_back({pr.first, pr.second});
+  ClothSolver s(ClothModel::fromElements(x, m, springs, {}, sheet.faces), p);
+  for (int v = 0; v + 1 < s.vertexCount(); ++v) s.pin(v);
+  return s;
+}
+
+/// The collider, and the lowest z the free (last) vertex had at the end of any step.
+struct LowestOfLast {
+  ClothLayerCollider& c;
+  float lowest = 1e30f;
+  long searches = 0, local = 0;
+  void beginFrame(ClothSolver& s) { c.beginFrame(s); }
+  void beforeStep(ClothSolver&, int) {}
+  void afterStep(ClothSolver& s, int i) {
+    c.afterStep(s, i);
+    lowest = std::min(lowest, s.position(s.vertexCount() - 1).z());
+  }
+  void endFrame(ClothSolver& s) {
+    c.endFrame(s);
+    searches += c.frameStats().searches;
+    local += c.frameStats().localSearches;
+  }
+};
+
+TEST(ClothCcd, FastVerticesLeavingTheCachedPairsWithinAFrameCannotTunnel) {
+  // Candidates are searched at the frame's start; a vertex far from the sheet then (30 cm:
+  // no pairs) dives through it within the frame at 300 m/s (10 cm per step), and one 5 cm
+  // above at 3 m/s (1 mm per step, through the sheet after 50 steps). Both must be caught
+  // by the re-searches their motion triggers, and end resting eta above the sheet.
+  struct Case {
+    float z0, speed;
+  };
+  for (const Case c : {Case{0.30f, 300.0f}, Case{0.05f, 3.0f}}) {
+    SCOPED_TRACE(c.speed);
+    ClothSolver s = sheetAndVertex(Vec3f(0.211f, 0.237f, c.z0));
+    const int v = s.vertexCount() - 1;
+    s.setVelocity(v, Vec3f(0, 0, -c.speed));
+    ClothLayerCollider layers(s);  // components: the sheet, the vertex
+    LowestOfLast hooks{layers};
+    s.advanceFrame(hooks);
+    s.advanceFrame(hooks);
+    EXPECT_EQ(layers.layers()[v], 1);
+    EXPECT_GT(hooks.lowest, 0.0f);
+    EXPECT_NEAR(s.position(v).z(), layers.params().eta, 1e-4f);
+    EXPECT_GE(s.velocity(v).z(), -1e-3f);
+    EXPECT_GE(layers.hits(), 1);
+    EXPECT_GT(hooks.searches + hooks.local, 2);  // more than the frames' own searches
+    // Without the collider the same motion goes through.
+    ClothSolver free = sheetAndVertex(Vec3f(0.211f, 0.237f, c.z0));
+    free.setVelocity(v, Vec3f(0, 0, -c.speed));
+    free.advanceFrame();
+    EXPECT_LT(free.position(v).z(), -0.01f);
+  }
+}
+
+/// The collider, checking its cache by brute force after every 25th step.
+struct VerifiedLayers {
+  ClothLayerCollider& c;
+  long missing = 0, checks = 0, local = 0, searches = 0;
+  void beginFrame(ClothSolver& s) { c.beginFrame(s); }
+  void beforeStep(ClothSolver&, int) {}
+  void afterStep(ClothSolver& s, int i) {
+    c.afterStep(s, i);
+    if (i % 25 == 24) missing += c.verifyCache(), ++checks;
+  }
+  void endFrame(ClothSolver& s) {
+    c.endFrame(s);
+    local += c.frameStats().localSearches;
+    searches += c.frameStats().searches;
+  }
+};
+
+TEST(ClothCcd, CachedPairsCoverEveryPairWithinReach) {
+  // The invariant behind the per-frame cache, checked by brute force over all primitive
+  // pairs while the tubes fall and the capsule moves: every pair closer than
+  // eta + r_P + r_Q in the reference configuration is cached, after full and after local
+  // (per-vertex) re-searches alike.
+  const TubeScene sc;
+  const ClothParams p = materialParams("middle");
+  ClothSolver s(ClothModel::fromMesh(sc.both, p.arealDensity()), p);
+  BodyCollider body(sc.capsule.faces, sc.capsule.vertices);
+  ClothCcdParams cp;
+  cp.layerOrder = true;
+  ClothLayerCollider layers(s, sc.layers(), cp);
+  VerifiedLayers verified{layers};
+  ClothHookPair<BodyCollider, VerifiedLayers> hooks{body, verified};
+  for (int frame = 0; frame < 8; ++frame) {
+    body.setBodyPositions(sc.capsuleAt(frame));
+    s.advanceFrame(hooks);
+  }
+  EXPECT_EQ(verified.missing, 0);
+  EXPECT_EQ(verified.checks, 32);
+  EXPECT_GT(verified.local, 0);     // per-vertex re-searches happened
+  EXPECT_GE(verified.searches, 2);  // and full ones
+  std::printf("cache checks: %ld, local re-searches %ld, full searches %ld\n", verified.checks,
+              verified.local, verified.searches);
+}
+
+TEST(ClothCcd, LayerCollisionIsIdenticalForOneAndTwoThreads) {
+  const TubeScene sc;
+  const ClothParams p = materialParams("middle");
+  auto run = [&](int threads) {
+    tbb::task_arena arena(threads);
+    std::vector<Vec3f> out;
+    long hits = 0;
+    arena.execute([&] {
+      ClothSolver s(ClothModel::fromMesh(sc.both, p.arealDensity()), p);
+      BodyCollider body(sc.capsule.faces, sc.capsule.vertices);
+      ClothCcdParams cp;
+      cp.layerOrder = true;
+      ClothLayerCollider layers(s, sc.layers(), cp);
+      ClothHookPair<BodyCollider, ClothLayerCollider> hooks{body, layers};
+      for (int frame = 0; frame < 12; ++frame) {
+        body.setBodyPositions(sc.capsuleAt(frame));
+        s.advanceFrame(hooks);
+      }
+      out = s.positions();
+      hits = layers.hits();
+    });
+    EXPECT_GT(hits, 0);
+    return out;
+  };
+  const std::vector<Vec3f> a = run(1), b = run(2);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(std::memcmp(a[i].data(), b[i].data(), sizeof(float) * 3), 0) << i;
+  }
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "body/BodyMesh.h"
 #include "body/DefaultBody.h"
@@ -110,8 +111,8 @@ TEST(GarmentDressing, ResolvePenetrationMovesOnlyTheVerticesInsideOrTooClose) {
   const TriMesh body = posedBody(BodyPose{});
   std::vector<Vec3f> pts = {Vec3f(0.0f, 1.2f, 0.0f),   // inside the torso
                             Vec3f(0.0f, 1.2f, 1.0f)};  // 1 m in front: untouched
-  const int moved = resolveBodyPenetration(body, 0.004f, pts);
-  EXPECT_EQ(moved, 1);
+  const std::vector<int> moved = resolveBodyPenetration(body, 0.004f, pts);
+  EXPECT_EQ(moved, std::vector<int>{0});
   EXPECT_EQ(pts[1], Vec3f(0.0f, 1.2f, 1.0f));
   const std::vector<double> d = signedDistanceToClosedMesh(body, pts);
   EXPECT_NEAR(d[0], 0.004, 2e-4);
@@ -171,6 +172,44 @@ TEST(TorsionLeverFloor, CrushedFacesGetBoundedForces) {
     for (const Vec3f& g : guarded) sum += g;
     EXPECT_LT(sum.norm(), 1e-5f * bound);  // momentum still conserved
   }
+}
+
+}  // namespace
+
+namespace {
+
+TEST(BodyColliderSearch, MatchesBruteForceAtAnyAlphaWithOrWithoutAHint) {
+  // The grid keeps frame-start boxes and bounds the motion per triangle; the answer must
+  // be the exact closest triangle of the interpolated body (ties: lowest index).
+  using namespace simulcap;
+  const TriMesh s0 = makeUvSphere(Vec3f(0, 0, 0), 0.3f, 40, 60);
+  std::vector<Vec3f> s1 = s0.vertices;
+  for (Vec3f& v : s1) v += Vec3f(0.03f, 0.1f * v.y(), 0.0f);  // moves and stretches
+  BodyCollider c(s0.faces, s0.vertices);
+  c.setBodyPositions(s1);
+  c.buildGrid();
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<float> u(-0.4f, 0.4f);
+  int found = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const Vec3f p(u(rng), u(rng), u(rng));
+    const float alpha = 0.25f * (k % 5);
+    const int hint = k % 4 == 0 ? -1 : (k * 37) % static_cast<int>(s0.faces.size());
+    Vec3f bary;
+    const int t = c.search(p, alpha, bary, hint);
+    int bt = -1;
+    float bd = c.cutoff() * c.cutoff();
+    for (int f = 0; f < static_cast<int>(s0.faces.size()); ++f) {
+      const Vec3i& F = s0.faces[f];
+      auto at = [&](int j) { return (1.0f - alpha) * s0.vertices[j] + alpha * s1[j]; };
+      Vec3f b;
+      const float d2 = (closestPointOnTriangle(p, at(F[0]), at(F[1]), at(F[2]), b) - p).squaredNorm();
+      if (d2 < bd || (d2 == bd && bt >= 0 && f < bt)) bd = d2, bt = f;
+    }
+    ASSERT_EQ(t, bt) << "query " << k << " alpha " << alpha;
+    found += t >= 0 ? 1 : 0;
+  }
+  EXPECT_GT(found, 200);  // the cutoff region is actually exercised
 }
 
 }  // namespace

@@ -17,3 +17,9 @@ simulcap_test(test_body_cli SOURCES test_body_cli.cpp DEPS simulcap_io nlohmann_
 target_compile_definitions(test_body_cli PRIVATE
   SIMULCAP_CMU_DIR="${PROJECT_SOURCE_DIR}/../shared/data/cmu-mocap")
 add_dependencies(test_body_cli simulcap-body)
+
+simulcap_test(test_synth_cli SOURCES test_synth_cli.cpp
+              DEPS simulcap_io simulcap_eval simulcap_cloth simulcap_render opencv_imgcodecs)
+target_compile_definitions(test_synth_cli PRIVATE
+  SIMULCAP_CMU_DIR="${PROJECT_SOURCE_DIR}/../shared/data/cmu-mocap")
+add_dependencies(test_synth_cli simulcap-synth simulcap-inspect)

@@ -1,0 +1,103 @@
+#include "synth/GroundTruthCloth.h"
+
+#include <cstring>
+#include <stdexcept>
+
+namespace simulcap {
+
+namespace {
+
+TriMesh concatenate(const TriMesh& a, const TriMesh& b) {
+  TriMesh m = a;
+  const int offset = static_cast<int>(a.vertices.size());
+  m.vertices.insert(m.vertices.end(), b.vertices.begin(), b.vertices.end());
+  for (const Vec3i& f : b.faces) m.faces.push_back(f + Vec3i::Constant(offset));
+  m.normals.clear();
+  m.colors.clear();
+  return m;
+}
+
+TriMesh slice(const std::vector<Vec3f>& x, const TriMesh& rest, int offset) {
+  TriMesh m;
+  m.vertices.assign(x.begin() + offset, x.begin() + offset + rest.vertices.size());
+  m.faces = rest.faces;
+  computeVertexNormals(m);
+  return m;
+}
+
+}  // namespace
+
+GroundTruthCloth::GroundTruthCloth(const BodyModel& body, const GroundTruthClothOptions& options)
+    : model_(body), options_(options), skin_(SkinningModel::prepare(body)), ws_(skin_) {
+  GarmentOptions g;
+  g.edgeLength = options.edgeM;
+  const Eigen::VectorXd beta = Eigen::VectorXd::Zero(body.shapeCount());
+  upperRest_ = makeGarment(body, beta, options.upper, g);
+  lowerRest_ = makeGarment(body, beta, options.lower, g);
+  const TriMesh both = concatenate(upperRest_, lowerRest_);
+  binding_ = bindGarmentToBody(body, beta, both, options.dressing.weightSmoothingIterations);
+  solver_ = std::make_unique<ClothSolver>(
+      ClothModel::fromMesh(both, options.params.arealDensity(), "ground-truth garments"),
+      options.params);
+  solver_->setGravityDirection(Vec3f(0, -1, 0));  // the body frame: y up, floor y = 0
+}
+
+void GroundTruthCloth::poseBody(const BodyPose& pose) {
+  skinBody(skin_, pose, Eigen::VectorXd(), ws_);
+  bodyMesh_.vertices.resize(model_.vertexCount());
+  for (int v = 0; v < model_.vertexCount(); ++v) bodyMesh_.vertices[v] = ws_.vertex(v).cast<float>();
+  bodyMesh_.faces = model_.faces;
+  computeVertexNormals(bodyMesh_);
+}
+
+void GroundTruthCloth::start(const BodyPose& first) {
+  poseBody(first);
+  collider_ = std::make_unique<BodyCollider>(model_.faces, bodyMesh_.vertices, options_.collision);
+  dressAndSettle(*solver_, *collider_, bodyMesh_, skinGarment(binding_, ws_), options_.dressing);
+}
+
+void GroundTruthCloth::advance(const BodyPose& pose) {
+  if (!collider_) throw std::logic_error("GroundTruthCloth::advance before start");
+  poseBody(pose);
+  collider_->setBodyPositions(bodyMesh_.vertices);
+  solver_->advanceFrame(*collider_);
+  std::vector<Vec3f> x = solver_->positions();
+  const std::vector<int> moved =
+      resolveBodyPenetration(bodyMesh_, options_.collision.thickness, x, /*insideOnly=*/true);
+  for (int v : moved) {
+    solver_->setPosition(v, x[v]);
+    solver_->setVelocity(v, Vec3f::Zero());
+  }
+  pushed_ = static_cast<int>(moved.size());
+}
+
+TriMesh GroundTruthCloth::upper() const { return slice(solver_->positions(), upperRest_, 0); }
+
+TriMesh GroundTruthCloth::lower() const {
+  return slice(solver_->positions(), lowerRest_, static_cast<int>(upperRest_.vertices.size()));
+}
+
+std::vector<float> GroundTruthCloth::saveState() const {
+  const ClothState& s = solver_->state();
+  std::vector<float> out(8 * s.x.size());
+  std::memcpy(out.data(), s.x.data(), 16 * s.x.size());
+  std::memcpy(out.data() + 4 * s.x.size(), s.v.data(), 16 * s.v.size());
+  return out;
+}
+
+void GroundTruthCloth::restoreState(const std::vector<float>& state, const BodyPose& pose) {
+  ClothState& s = solver_->state();
+  if (state.size() != 8 * s.x.size()) {
+    throw std::invalid_argument("cloth checkpoint of " + std::to_string(state.size() / 8) +
+                                " vertices for " + std::to_string(s.x.size()));
+  }
+  const std::size_t n = s.x.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    s.x[i] = Eigen::Map<const Vec4f>(state.data() + 4 * i);
+    s.v[i] = Eigen::Map<const Vec4f>(state.data() + 4 * (n + i));
+  }
+  poseBody(pose);
+  collider_ = std::make_unique<BodyCollider>(model_.faces, bodyMesh_.vertices, options_.collision);
+}
+
+}  // namespace simulcap

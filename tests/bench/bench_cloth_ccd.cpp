@@ -1,0 +1,264 @@
+// The cloth benchmark with cloth-cloth collision: the scene of
+// bench_cloth_garments.cpp (T-shirt + trousers, ~4.6k vertices at 2 cm, on the default body
+// walking through CMU 02_01 at 30 fps, body collision, material "middle", 100 steps of
+// 0.33 ms per frame) plus ClothLayerCollider (ClothCcd.h) between the two garments: the
+// trousers are layer 0, the T-shirt layer 1 (outside, layer order on). One iteration = one
+// frame. Body poses are precomputed; the start (dressing: skinned to the first pose, pushed
+// out of the body, 30 frames settled on the still body, body collision only) is not timed.
+//
+// Counters: ccd_ms_per_frame (the collider's own hook time, measured inside the frame),
+// candidates_per_frame (vertex-triangle + edge-edge pairs cached, mean over the frames),
+// searches_per_frame (1 = only the frame's search), narrow_per_frame (pairs that reached
+// the cubic), hits_per_frame (corrections), unresolved_steps (total).
+// Run with --benchmark_filter=ClothFrame; compare with bench_cloth_garments back to back.
+
+#include <benchmark/benchmark.h>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+
+#include "body/DefaultBody.h"
+#include "body/Retarget.h"
+#include "body/Skinning.h"
+#include "cloth/BodyCollision.h"
+#include "cloth/ClothCcd.h"
+#include "cloth/ClothParams.h"
+#include "cloth/ClothShapes.h"
+#include "cloth/ClothSolver.h"
+#include "cloth/Garment.h"
+#include "cloth/GarmentDressing.h"
+
+#ifndef SIMULCAP_CMU_DIR
+#define SIMULCAP_CMU_DIR "../shared/data/cmu-mocap"
+#endif
+
+namespace {
+
+using namespace simulcap;
+
+struct Scene {
+  BodyModel body;
+  TriMesh garments;                            ///< T-shirt + trousers, rest pose
+  int shirtVertices = 0;                       ///< the first ones
+  std::vector<std::vector<Vec3f>> bodyFrames;  ///< posed body per frame
+  std::vector<Vec3f> dressed;                  ///< the garments skinned to frame 0
+};
+
+void append(TriMesh& into, const TriMesh& m) {
+  const int offset = static_cast<int>(into.vertices.size());
+  into.vertices.insert(into.vertices.end(), m.vertices.begin(), m.vertices.end());
+  for (const Vec3i& f : m.faces) into.faces.push_back(f + Vec3i::Constant(offset));
+}
+
+/// @brief Built once: body, garments (rest pose), the dressing motion and the walk (as in
+/// bench_cloth_garments.cpp).
+const Scene& scene() {
+  static const Scene s = [] {
+    Scene sc;
+    sc.body = makeDefaultBody();
+    const Eigen::VectorXd beta = Eigen::VectorXd::Zero(sc.body.shapeCount());
+    append(sc.garments, makeGarment(sc.body, beta, GarmentType::kTShirt));
+    sc.shirtVertices = static_cast<int>(sc.garments.vertices.size());
+    append(sc.garments, makeGarment(sc.body, beta, GarmentType::kTrousers));
+    RetargetOptions options;
+    options.targetFps = 30;
+    options.restFloorY = 0.0;
+    const PoseSequence walk = importBvh(std::filesystem::path(SIMULCAP_CMU_DIR) / "02_01.bvh",
+                                        defaultBodyGeneratorJoints(), options);
+    const SkinningModel skin = SkinningModel::prepare(sc.body);
+    SkinningWorkspace ws(skin);
+    for (const BodyPose& pose : walk.frames) {
+      skinBody(skin, pose, beta, ws);
+      std::vector<Vec3f> b(sc.body.vertexCount());
+      for (int v = 0; v < sc.body.vertexCount(); ++v) b[v] = ws.vertex(v).cast<float>();
+      sc.bodyFrames.push_back(std::move(b));
+    }
+    const GarmentBinding binding = bindGarmentToBody(sc.body, beta, sc.garments);
+    skinBody(skin, walk.frames[0], beta, ws);
+    sc.dressed = skinGarment(binding, ws);
+    return sc;
+  }();
+  return s;
+}
+
+/// Shirt vertices over the trousers (closest trousers point inside a triangle, within
+/// 3 cm) and those of them on the inner side of that triangle (brute force, untimed).
+std::pair<int, int> shirtOverAndInsideTrousers(const ClothSolver& s, int nShirt) {
+  const std::vector<Vec3f> x = s.positions();
+  const std::vector<Vec3i>& faces = s.model().faces();
+  int over = 0, inside = 0;
+  for (int v = 0; v < nShirt; ++v) {
+    float best = 0.03f * 0.03f;
+    int bt = -1;
+    Vec3f bw, bq;
+    for (int t = 0; t < static_cast<int>(faces.size()); ++t) {
+      const Vec3i& f = faces[t];
+      if (f[0] < nShirt) continue;
+      Vec3f w;
+      const Vec3f q = closestPointOnTriangle(x[v], x[f[0]], x[f[1]], x[f[2]], w);
+      const float d = (q - x[v]).squaredNorm();
+      if (d < best) best = d, bt = t, bw = w, bq = q;
+    }
+    if (bt < 0 || bw.minCoeff() < 1e-3f) continue;
+    ++over;
+    const Vec3i& f = faces[bt];
+    if ((x[v] - bq).dot((x[f[1]] - x[f[0]]).cross(x[f[2]] - x[f[0]])) <= 0.0f) ++inside;
+  }
+  return {over, inside};
+}
+
+/// The collider's hook calls, timed.
+struct TimedLayers {
+  ClothLayerCollider& c;
+  double seconds = 0.0;
+  void beginFrame(ClothSolver& s) {
+    const auto t0 = std::chrono::steady_clock::now();
+    c.beginFrame(s);
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  void beforeStep(ClothSolver&, int) {}
+  void afterStep(ClothSolver& s, int i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    c.afterStep(s, i);
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  void endFrame(ClothSolver& s) { c.endFrame(s); }
+};
+
+void BM_ClothFrame_TShirtTrousers_DefaultBodyWalk_WithLayerCcd(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
+                              static_cast<std::size_t>(state.range(0)));
+  const Scene& sc = scene();
+  ClothParams params;  // as bench_cloth_garments: middle, dt 0.33 ms, 100 steps
+  params.material = "middle";
+  params.stretchK = 800.0f;
+  params.torsionW = 0.05f;
+  ClothSolver solver(ClothModel::fromMesh(sc.garments, params.arealDensity(), "shirt+trousers"),
+                     params);
+  solver.setGravityDirection(Vec3f(0, -1, 0));  // the body frame is y up, floor at y = 0
+  BodyCollider collider(sc.body.faces, sc.bodyFrames[0]);
+  TriMesh firstBody;
+  firstBody.vertices = sc.bodyFrames[0];
+  firstBody.faces = sc.body.faces;
+  dressAndSettle(solver, collider, firstBody, sc.dressed, DressingParams{});
+  const double kinetic = solver.energy().kinetic;
+  if (!(kinetic < 1.0)) {
+    state.SkipWithError(("cloth not at rest after dressing: kinetic energy " +
+                         std::to_string(kinetic) + " J").c_str());
+    return;
+  }
+  // Trousers layer 0, T-shirt layer 1 (outside).
+  std::vector<int> layer(solver.vertexCount(), 0);
+  std::fill(layer.begin(), layer.begin() + sc.shirtVertices, 1);
+  ClothCcdParams ccdParams;
+  ccdParams.layerOrder = true;
+  ClothLayerCollider layers(solver, layer, ccdParams);
+  ClothHookPair<BodyCollider, ClothLayerCollider> hooksSettle{collider, layers};
+  // The dressing (body collision only) leaves the garments interpenetrating where they
+  // overlap: repair that, then settle 10 more frames with both colliders (untimed).
+  const std::pair<int, int> dressed = shirtOverAndInsideTrousers(solver, sc.shirtVertices);
+  const int repairs = layers.resolveInversions(solver);
+  for (int f = 0; f < 10; ++f) solver.advanceFrame(hooksSettle);
+  TimedLayers timed{layers};
+  ClothHookPair<BodyCollider, TimedLayers> hooks{collider, timed};
+  const int n = static_cast<int>(sc.bodyFrames.size());
+  int frame = 0, direction = 1;  // walk forward, then back (no jump at the end)
+  double candidates = 0.0, searches = 0.0, narrow = 0.0, local = 0.0, bound = 0.0;
+  double searchMs = 0.0, checkMs = 0.0, passMs = 0.0;
+  const long hits0 = layers.hits(), unresolved0 = layers.unresolvedSteps();
+  for (auto _ : state) {
+    if (frame + direction < 0 || frame + direction >= n) direction = -direction;
+    frame += direction;
+    collider.setBodyPositions(sc.bodyFrames[frame]);
+    solver.advanceFrame(hooks);
+    benchmark::DoNotOptimize(solver.state().x.data());
+    const ClothCcdStats& st = layers.frameStats();
+    candidates += static_cast<double>(st.vtCandidates + st.eeCandidates);
+    searches += static_cast<double>(st.searches);
+    narrow += static_cast<double>(st.narrowTests);
+    searchMs += 1e3 * st.searchSeconds;
+    checkMs += 1e3 * st.checkSeconds;
+    passMs += 1e3 * st.narrowSeconds;
+    local += static_cast<double>(st.localSearches);
+    bound += static_cast<double>(st.boundTests);
+  }
+  const double frames = static_cast<double>(state.iterations());
+  const double steps = frames * params.stepsPerFrame;
+  state.counters["springs_per_s"] =
+      benchmark::Counter(steps * solver.springsPerStep(), benchmark::Counter::kIsRate);
+  state.counters["cloth_vertices"] = solver.vertexCount();
+  state.counters["contacts"] = static_cast<double>(collider.contactCount());
+  state.counters["kinetic_J"] = solver.energy().kinetic;
+  state.counters["ccd_ms_per_frame"] = 1e3 * timed.seconds / frames;
+  state.counters["candidates_per_frame"] = candidates / frames;
+  state.counters["searches_per_frame"] = searches / frames;
+  state.counters["narrow_per_frame"] = narrow / frames;
+  state.counters["hits_per_frame"] = static_cast<double>(layers.hits() - hits0) / frames;
+  state.counters["unresolved_steps"] = static_cast<double>(layers.unresolvedSteps() - unresolved0);
+  state.counters["local_searches_per_frame"] = local / frames;
+  state.counters["bound_failed_per_frame"] = bound / frames;
+  state.counters["ccd_search_ms_per_frame"] = searchMs / frames;
+  state.counters["ccd_check_ms_per_frame"] = checkMs / frames;
+  state.counters["ccd_pass_ms_per_frame"] = passMs / frames;
+  const std::pair<int, int> end = shirtOverAndInsideTrousers(solver, sc.shirtVertices);
+  state.counters["shirt_inside_dressed"] = dressed.second;
+  state.counters["inversion_repairs"] = repairs;
+  state.counters["shirt_over_trousers_end"] = end.first;
+  state.counters["shirt_inside_end"] = end.second;
+}
+BENCHMARK(BM_ClothFrame_TShirtTrousers_DefaultBodyWalk_WithLayerCcd)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+/// The scene the former all-pairs collider was measured on (test_cloth_collision's
+/// TwoLayersOnASphereStayOrdered): two 19 x 19 sheets (2 cm, 722 vertices), material soft,
+/// the upper one landed on the lower one on a sphere (20 frames, untimed), then resting
+/// there; body collision + layer CCD. ccd_us_per_step is the collider's own time.
+void BM_ClothFrame_TwoSheetsOnSphere_WithLayerCcd(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
+                              static_cast<std::size_t>(state.range(0)));
+  const float r = 0.15f;
+  const TriMesh sphere = makeUvSphere(Vec3f::Zero(), r, 16, 32);
+  ClothParams p;
+  p.material = "soft";
+  p.stretchK = 300.0f;
+  p.torsionW = 0.01f;
+  TriMesh both = makeClothGrid(18, 18, 0.02f, Vec3f(-0.18f, -0.18f, r + 0.01f));
+  const TriMesh top = makeClothGrid(18, 18, 0.02f, Vec3f(-0.17f, -0.17f, r + 0.02f));
+  const int nb = static_cast<int>(both.vertices.size());
+  both.normals.clear();
+  for (const Vec3f& v : top.vertices) both.vertices.push_back(v);
+  for (const Vec3i& f : top.faces) both.faces.push_back(f + Vec3i::Constant(nb));
+  ClothSolver s(ClothModel::fromMesh(both, p.arealDensity()), p);
+  BodyCollider body(sphere.faces, sphere.vertices);
+  ClothLayerCollider layers(s);  // the two sheets are the two components: layers 0, 1
+  ClothHookPair<BodyCollider, ClothLayerCollider> settle{body, layers};
+  for (int f = 0; f < 20; ++f) s.advanceFrame(settle);
+  TimedLayers timed{layers};
+  ClothHookPair<BodyCollider, TimedLayers> hooks{body, timed};
+  double candidates = 0.0;
+  const long hits0 = layers.hits();
+  for (auto _ : state) {
+    s.advanceFrame(hooks);
+    candidates += static_cast<double>(layers.frameStats().vtCandidates +
+                                      layers.frameStats().eeCandidates);
+  }
+  const double frames = static_cast<double>(state.iterations());
+  state.counters["ccd_ms_per_frame"] = 1e3 * timed.seconds / frames;
+  state.counters["ccd_us_per_step"] = 1e6 * timed.seconds / (frames * p.stepsPerFrame);
+  state.counters["candidates_per_frame"] = candidates / frames;
+  state.counters["hits_per_frame"] = static_cast<double>(layers.hits() - hits0) / frames;
+}
+BENCHMARK(BM_ClothFrame_TwoSheetsOnSphere_WithLayerCcd)
+    ->Arg(1)
+    ->ArgName("threads")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+}  // namespace
+BENCHMARK_MAIN();

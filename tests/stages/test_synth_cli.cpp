@@ -1,0 +1,306 @@
+// simulcap-synth end to end: the tiny preset is generated once and checked against its
+// own ground truth; determinism, resuming and bad inputs on even shorter sequences.
+
+#include <nlohmann/json.hpp>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "CliTest.h"
+#include "cloth/ClothModel.h"
+#include "cloth/Garment.h"
+#include "eval/PointToMesh.h"
+#include "io/PlyIO.h"
+#include "io/RgbdSequence.h"
+#include "render/Rasterizer.h"
+
+namespace simulcap::test {
+namespace {
+
+const std::string kCmu = SIMULCAP_CMU_DIR;
+
+/// Runs a stage outside a CliTest (for the suite's shared sequence).
+int runStage(const std::string& stage, const std::vector<std::string>& args, std::string* err) {
+  std::string cmd = "'" + std::string(SIMULCAP_BIN_DIR) + "/simulcap-" + stage + "'";
+  for (const auto& a : args) cmd += " '" + a + "'";
+  const fs::path errFile = fs::path(::testing::TempDir()) / "synth_suite_stderr.txt";
+  cmd += " >/dev/null 2>'" + errFile.string() + "'";
+  const int status = std::system(cmd.c_str());
+  if (err) *err = readAll(errFile);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+class SynthTiny : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::path(::testing::TempDir()) /
+                        ("simulcap_synth_tiny_" + std::to_string(::getpid())));
+    fs::remove_all(*dir_);
+    std::string err;
+    code_ = runStage("synth", {"--preset", "tiny", "--output", dir_->string(), "--seed", "3",
+                               "--quiet"},
+                     &err);
+    err_ = new std::string(err);
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+    delete err_;
+  }
+  void SetUp() override { ASSERT_EQ(code_, 0) << *err_; }
+
+  static fs::path* dir_;
+  static std::string* err_;
+  static int code_;
+};
+fs::path* SynthTiny::dir_ = nullptr;
+std::string* SynthTiny::err_ = nullptr;
+int SynthTiny::code_ = -1;
+
+Eigen::Matrix4f inverseRigid(const Eigen::Matrix4d& T) {
+  Eigen::Matrix4d inv = Eigen::Matrix4d::Identity();
+  inv.topLeftCorner<3, 3>() = T.topLeftCorner<3, 3>().transpose();
+  inv.topRightCorner<3, 1>() = -T.topLeftCorner<3, 3>().transpose() * T.topRightCorner<3, 1>();
+  return inv.cast<float>();
+}
+
+TriMesh transformed(const TriMesh& m, const Eigen::Matrix4f& T) {
+  TriMesh out = m;
+  for (Vec3f& v : out.vertices) v = T.topLeftCorner<3, 3>() * v + T.topRightCorner<3, 1>();
+  out.normals.clear();
+  return out;
+}
+
+TEST_F(SynthTiny, PassesTheReaderValidationWithRangesReferenceAndGroundTruth) {
+  const RgbdSequence seq = RgbdSequence::open(*dir_);
+  EXPECT_NO_THROW(seq.validateFull());
+  EXPECT_GE(seq.frameCount(), 24);
+  ASSERT_TRUE(seq.turnaround().has_value());
+  ASSERT_TRUE(seq.performance().has_value());
+  EXPECT_EQ(seq.turnaround()->first, 0);
+  EXPECT_EQ(seq.performance()->end, seq.frameCount());
+  ASSERT_EQ(seq.references().size(), 1u);
+  EXPECT_EQ(seq.references()[0].name(), "back");
+  EXPECT_TRUE(seq.groundTruth().joints);
+  EXPECT_TRUE(seq.groundTruth().meshes);
+  EXPECT_TRUE(seq.groundTruth().labels);
+  EXPECT_EQ(static_cast<int>(seq.gtJoints().size()), seq.frameCount());
+  for (const char* f : {"gt/joints.json", "gt/canonical/body.ply", "gt/canonical/upper.ply",
+                        "gt/canonical/lower.ply", "gt/canonical/dressed.ply", "gt/body/model.body",
+                        "gt/body/poses.json", "gt/body/info.json", "preview.png", "stage.json"}) {
+    EXPECT_TRUE(fs::is_regular_file(*dir_ / f)) << f;
+  }
+  // inspect accepts it too (the same validation, from the command line).
+  EXPECT_EQ(runStage("inspect", {dir_->string()}, nullptr), 0);
+}
+
+TEST_F(SynthTiny, GroundTruthMeshesReproduceTheCleanDepthAndLabels) {
+  const RgbdSequence seq = RgbdSequence::open(*dir_);
+  const PinholeCamera& cam = seq.camera().intrinsics;
+  Rasterizer r(cam);
+  for (int i : {0, seq.frameCount() / 2, seq.frameCount() - 1}) {
+    char name[32];
+    std::snprintf(name, sizeof name, "%06d", i);
+    const TriMesh body = readPly(*dir_ / "gt/mesh" / name / "body.ply");
+    const TriMesh upper = readPly(*dir_ / "gt/mesh" / name / "upper.ply");
+    const TriMesh lower = readPly(*dir_ / "gt/mesh" / name / "lower.ply");
+    r.clear();
+    RasterOptions closed;
+    closed.cull_back_faces = true;
+    r.setOptions(closed);
+    r.draw(body, 3);
+    r.setOptions(RasterOptions{});
+    r.draw(upper, 1);
+    r.draw(lower, 2);
+    const RasterBuffers& buf = r.buffers();
+    const cv::Mat depth = cv::imread((*dir_ / "gt/depth" / (std::string(name) + ".png")).string(),
+                                     cv::IMREAD_UNCHANGED);
+    const cv::Mat labels = seq.readGtLabels(i);
+    long subject = 0, mismatched = 0, depthOff = 0;
+    for (int y = 0; y < cam.height; ++y) {
+      for (int x = 0; x < cam.width; ++x) {
+        const int layer = buf.layer_id[buf.index(x, y)];
+        const int written = labels.at<std::uint8_t>(y, x);
+        if (layer < 0) {
+          mismatched += written != 0 ? 1 : 0;
+          continue;
+        }
+        ++subject;
+        mismatched += written != layer ? 1 : 0;
+        const double z = buf.depth[buf.index(x, y)] * 1000.0;
+        depthOff += std::abs(z - depth.at<std::uint16_t>(y, x)) > 1.0 ? 1 : 0;
+      }
+    }
+    EXPECT_GT(subject, 10000) << "frame " << i;
+    EXPECT_EQ(mismatched, 0) << "frame " << i;
+    EXPECT_EQ(depthOff, 0) << "frame " << i;
+  }
+}
+
+TEST_F(SynthTiny, BothCamerasSeeTheSameGroundTruthThroughTheirTransform) {
+  const RgbdSequence seq = RgbdSequence::open(*dir_);
+  const CameraInfo& back = seq.reference("back").camera();
+  ASSERT_TRUE(back.T_main_from_cam.has_value());
+  const Eigen::Matrix4d Tmb = *back.T_main_from_cam;
+  const Eigen::Matrix4f backFromMain = inverseRigid(Tmb);
+  const int i = seq.frameCount() / 2;
+  char name[32];
+  std::snprintf(name, sizeof name, "%06d", i);
+  TriMesh all;
+  for (const char* part : {"body", "upper", "lower"}) {
+    const TriMesh m = readPly(*dir_ / "gt/mesh" / name / (std::string(part) + ".ply"));
+    const int offset = static_cast<int>(all.vertices.size());
+    all.vertices.insert(all.vertices.end(), m.vertices.begin(), m.vertices.end());
+    for (const Vec3i& f : m.faces) all.faces.push_back(f + Vec3i::Constant(offset));
+  }
+  // Back-camera pixels of the subject (the GT meshes rendered through the back camera),
+  // lifted from the written clean back depth into main coordinates, lie on the GT meshes.
+  Rasterizer r(back.intrinsics);
+  r.draw(transformed(all, backFromMain), 0);
+  const RasterBuffers& buf = r.buffers();
+  auto layerAt = [&](int x, int y) { return buf.layer_id[buf.index(x, y)]; };
+  const cv::Mat depth =
+      cv::imread((*dir_ / "gt/reference/back/depth" / (std::string(name) + ".png")).string(),
+                 cv::IMREAD_UNCHANGED);
+  const PointToMesh onMesh(all);
+  const PinholeCamera& c = back.intrinsics;
+  int checked = 0, far = 0;
+  for (int y = 2; y < c.height - 2; y += 3) {
+    for (int x = 2; x < c.width - 2; x += 3) {
+      if (layerAt(x, y) < 0) continue;
+      // Skip silhouette pixels (a neighbour off the subject): their depth is the edge's.
+      bool edge = false;
+      for (int d = -2; d <= 2 && !edge; ++d) edge = layerAt(x + d, y) < 0 || layerAt(x, y + d) < 0;
+      if (edge) continue;
+      const double z = depth.at<std::uint16_t>(y, x) / back.depthScale;
+      const Eigen::Vector3d p((x - c.cx) / c.fx * z, (y - c.cy) / c.fy * z, z);
+      const Eigen::Vector3d q = Tmb.topLeftCorner<3, 3>() * p + Tmb.topRightCorner<3, 1>();
+      ++checked;
+      far += onMesh.distance(q.cast<float>()) > 0.002f ? 1 : 0;
+    }
+  }
+  EXPECT_GT(checked, 1000);
+  EXPECT_LT(far, checked / 100) << far << " of " << checked << " points farther than 2 mm";
+}
+
+TEST_F(SynthTiny, GarmentsAreManifoldAndOutsideTheBodyInEveryFrame) {
+  const RgbdSequence seq = RgbdSequence::open(*dir_);
+  for (int i = 0; i < seq.frameCount(); ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "%06d", i);
+    const TriMesh body = readPly(*dir_ / "gt/mesh" / name / "body.ply");
+    for (const char* part : {"upper", "lower"}) {
+      const TriMesh g = readPly(*dir_ / "gt/mesh" / name / (std::string(part) + ".ply"));
+      EXPECT_EQ(validateClothMesh(g), "") << "frame " << i << " " << part;
+      EXPECT_FALSE(meshBoundaryLoops(g).empty());
+      const std::vector<double> d = signedDistanceToClosedMesh(body, g.vertices);
+      const double worst = *std::min_element(d.begin(), d.end());
+      const long deep = std::count_if(d.begin(), d.end(), [](double x) { return x < -0.005; });
+      EXPECT_GT(worst, -0.005) << "frame " << i << " " << part << ": " << deep << " of "
+                               << d.size() << " vertices deeper than 5 mm, the deepest "
+                               << -worst * 1000 << " mm inside the body";
+    }
+  }
+}
+
+TEST_F(SynthTiny, NoiseFollowsTheSensorModelOnTheSubject) {
+  // Written (noisy) depth against the clean ground truth on subject pixels: the spread
+  // grows with distance as sigma(z) does (~8 mm at 2.3 m), far below a centimetre-level
+  // error of the geometry.
+  const RgbdSequence seq = RgbdSequence::open(*dir_);
+  const int i = 0;
+  const cv::Mat noisy = seq.readDepth(i);
+  const cv::Mat clean =
+      cv::imread((*dir_ / "gt/depth/000000.png").string(), cv::IMREAD_UNCHANGED);
+  const cv::Mat labels = seq.readGtLabels(i);
+  double sum = 0.0, sum2 = 0.0;
+  long n = 0;
+  for (int y = 0; y < noisy.rows; ++y) {
+    for (int x = 0; x < noisy.cols; ++x) {
+      const int a = noisy.at<std::uint16_t>(y, x), b = clean.at<std::uint16_t>(y, x);
+      if (labels.at<std::uint8_t>(y, x) == 0 || a == 0 || b == 0) continue;
+      const double d = a - b;
+      if (std::abs(d) > 100) continue;  // lateral edge noise (a pixel of another surface)
+      sum += d, sum2 += d * d, ++n;
+    }
+  }
+  ASSERT_GT(n, 5000);
+  const double mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
+  EXPECT_LT(std::abs(mean), 1.0);
+  EXPECT_GT(sd, 4.0);
+  EXPECT_LT(sd, 16.0);
+}
+
+using SynthCli = CliTest;
+
+const std::vector<std::string> kShort = {"--preset", "tiny", "--set", "synth.turnaround_s=0.2",
+                                         "--set", "synth.performance_s=0.2", "--set",
+                                         "synth.checkpoint_every=2", "--quiet"};
+
+std::vector<std::string> with(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+/// Every file under @p dir but stage.json (whose timing differs), with its bytes.
+std::map<std::string, std::string> contents(const fs::path& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (!e.is_regular_file() || e.path().filename() == "stage.json") continue;
+    out[fs::relative(e.path(), dir).string()] = readAll(e.path());
+  }
+  return out;
+}
+
+TEST_F(SynthCli, SameSeedSameFilesAndAnInterruptedRunResumesToThem) {
+  const RunResult a = run("synth", with(kShort, {"--output", (tmp_ / "a").string(), "--seed", "5"}));
+  ASSERT_EQ(a.code, 0) << a.err;
+  const RunResult b = run("synth", with(kShort, {"--output", (tmp_ / "b").string(), "--seed", "5"}));
+  ASSERT_EQ(b.code, 0) << b.err;
+  const auto ca = contents(tmp_ / "a");
+  EXPECT_GT(ca.size(), 50u);
+  EXPECT_TRUE(ca == contents(tmp_ / "b"));
+  // Killed after 60 files (mid-sequence, after a checkpoint), then run again.
+  const RunResult killed = run("synth", with(kShort, {"--output", (tmp_ / "c").string(), "--seed", "5"}),
+                               "SIMULCAP_ABORT_AFTER_WRITES=60");
+  EXPECT_NE(killed.code, 0);
+  EXPECT_FALSE(fs::exists(tmp_ / "c"));
+  const RunResult resumed = run("synth", with(kShort, {"--output", (tmp_ / "c").string(), "--seed", "5"}));
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  EXPECT_TRUE(ca == contents(tmp_ / "c"));
+  const RunResult other = run("synth", with(kShort, {"--output", (tmp_ / "d").string(), "--seed", "6"}));
+  ASSERT_EQ(other.code, 0) << other.err;
+  EXPECT_FALSE(ca == contents(tmp_ / "d"));
+}
+
+TEST_F(SynthCli, BadInputsExitTwoAndLeaveNothingBehind) {
+  const std::string out = (tmp_ / "seq").string();
+  struct Case {
+    std::vector<std::string> args;
+    std::string message;
+  };
+  writeAll(tmp_ / "broken.bvh", "HIERARCHY\nROOT Hips\n{\n");
+  const std::vector<Case> cases = {
+      {{"--preset", "huge"}, "unknown preset \"huge\""},
+      {{"--preset", "tiny", "--motion", (tmp_ / "missing.bvh").string()}, "missing.bvh"},
+      {{"--preset", "tiny", "--motion", (tmp_ / "broken.bvh").string()}, "broken.bvh"},
+      {{"--preset", "tiny", "--motion", kCmu + "/02_01.bvh", "--set", "synth.performance_s=600"},
+       "clip too short"},
+      {{"--preset", "tiny", "--set", "synth.upper=poncho"}, "unknown upper garment \"poncho\""},
+      {{"--preset", "tiny", "--set", "synth.camera.distance_m=0.4"}, "does not see the subject"},
+      {{"--preset", "tiny", "--body", (tmp_ / "none.body").string()}, "none.body"},
+  };
+  for (const Case& c : cases) {
+    const RunResult r = run("synth", with(with(c.args, {"--output", out, "--quiet"}), {}));
+    EXPECT_EQ(r.code, 2) << c.message << ": " << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+    EXPECT_FALSE(fs::exists(out + ".partial"));
+  }
+}
+
+}  // namespace
+}  // namespace simulcap::test
