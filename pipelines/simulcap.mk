@@ -16,7 +16,8 @@
 #   make -f pipelines/simulcap.mk ... INSPECT=/path/to/my-inspect
 # A replacement must accept the same arguments and write the same artifact.
 #
-# Stages so far: inspect (validation report + contact sheet). Each later stage adds a rule
+# Stages so far: inspect (validation report + contact sheet) and, for synthetic sequences,
+# a preview of the ground-truth canonical avatar. Each later stage adds a rule
 # of the same shape: RUN/<stage>/stage.json depends on the previous artifacts, the stage's
 # executable and RUN/.flags.
 
@@ -32,6 +33,7 @@ THREADS ?= 0
 SEED    ?= 0
 
 INSPECT ?= $(BIN)/simulcap-inspect
+PREVIEW ?= $(BIN)/simulcap-preview
 
 COMMON := $(foreach c,$(CONFIG),--config $(c)) $(foreach s,$(SET),--set $(s)) \
           --threads $(THREADS) --seed $(SEED)
@@ -40,10 +42,12 @@ COMMON := $(foreach c,$(CONFIG),--config $(c)) $(foreach s,$(SET),--set $(s)) \
 SEQ_FILES := $(SEQ)/camera.json $(wildcard $(SEQ)/sequence.json $(SEQ)/timestamps.txt \
              $(SEQ)/depth/*.png $(SEQ)/color/*.png)
 
-.PHONY: all inspect clean
+.PHONY: all inspect canonical clean
 .DELETE_ON_ERROR:
 
-all: inspect
+# canonical: a picture of the ground-truth canonical avatar (synthetic sequences only).
+CANONICAL := $(wildcard $(SEQ)/gt/canonical/dressed.ply)
+all: inspect $(if $(CANONICAL),canonical)
 
 # RUN/.flags changes only when the command-line flags change, so a different --set or
 # --seed re-runs the stages, while an unchanged one does not.
@@ -62,6 +66,12 @@ $(RUN)/inspect/summary.txt: $(SEQ_FILES) $(CONFIG) $(RUN)/.flags
 	mkdir -p $(RUN)/inspect
 	$(INSPECT) $(SEQ) --sheet $(RUN)/inspect/sheet.png $(COMMON) > $@.tmp
 	mv $@.tmp $@
+
+canonical: $(RUN)/canonical/dressed.png
+
+$(RUN)/canonical/dressed.png: $(CANONICAL) $(RUN)/.flags
+	mkdir -p $(RUN)/canonical
+	$(PREVIEW) $(CANONICAL) --png $@ --views 4 $(COMMON)
 
 clean:
 	rm -rf $(RUN)

@@ -1,5 +1,6 @@
 #include "synth/GroundTruthCloth.h"
 
+#include <algorithm>
 #include <cstring>
 #include <stdexcept>
 
@@ -40,6 +41,23 @@ GroundTruthCloth::GroundTruthCloth(const BodyModel& body, const GroundTruthCloth
       ClothModel::fromMesh(both, options.params.arealDensity(), "ground-truth garments"),
       options.params);
   solver_->setGravityDirection(Vec3f(0, -1, 0));  // the body frame: y up, floor y = 0
+  if (options.waistband) {
+    // The lower garment's boundary loop with the highest mean height is its waist.
+    const int offset = static_cast<int>(upperRest_.vertices.size());
+    double bestY = -1e9;
+    for (const std::vector<int>& loop : meshBoundaryLoops(lowerRest_)) {
+      double y = 0.0;
+      for (int v : loop) y += lowerRest_.vertices[v].y();
+      y /= static_cast<double>(loop.size());
+      if (y > bestY) {
+        bestY = y;
+        waistband_.clear();
+        for (int v : loop) waistband_.push_back(v + offset);
+      }
+    }
+    std::sort(waistband_.begin(), waistband_.end());
+    waistband_.erase(std::unique(waistband_.begin(), waistband_.end()), waistband_.end());
+  }
 }
 
 void GroundTruthCloth::poseBody(const BodyPose& pose) {
@@ -53,12 +71,22 @@ void GroundTruthCloth::poseBody(const BodyPose& pose) {
 void GroundTruthCloth::start(const BodyPose& first) {
   poseBody(first);
   collider_ = std::make_unique<BodyCollider>(model_.faces, bodyMesh_.vertices, options_.collision);
+  for (int v : waistband_) solver_->pin(v);  // fixed where dressAndSettle puts them
   dressAndSettle(*solver_, *collider_, bodyMesh_, skinGarment(binding_, ws_), options_.dressing);
 }
 
 void GroundTruthCloth::advance(const BodyPose& pose) {
   if (!collider_) throw std::logic_error("GroundTruthCloth::advance before start");
   poseBody(pose);
+  if (!waistband_.empty()) {
+    // The waistband moves kinematically to the skinned garment over the frame, pushed
+    // out of the body like the dressing (the skinned waist can dip into a bending body).
+    std::vector<Vec3f> skinned = skinGarment(binding_, ws_);
+    std::vector<Vec3f> band;
+    for (int v : waistband_) band.push_back(skinned[v]);
+    resolveBodyPenetration(bodyMesh_, options_.dressing.clearance, band);
+    for (std::size_t k = 0; k < waistband_.size(); ++k) solver_->pinTo(waistband_[k], band[k]);
+  }
   collider_->setBodyPositions(bodyMesh_.vertices);
   solver_->advanceFrame(*collider_);
   std::vector<Vec3f> x = solver_->positions();
@@ -98,6 +126,7 @@ void GroundTruthCloth::restoreState(const std::vector<float>& state, const BodyP
   }
   poseBody(pose);
   collider_ = std::make_unique<BodyCollider>(model_.faces, bodyMesh_.vertices, options_.collision);
+  for (int v : waistband_) solver_->pin(v);  // as after any frame: fixed, velocity 0
 }
 
 }  // namespace simulcap

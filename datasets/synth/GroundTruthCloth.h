@@ -34,6 +34,10 @@ struct GroundTruthClothOptions {
   ClothParams params;            ///< material, integrator, steps (mass: areal density)
   BodyCollisionParams collision;
   DressingParams dressing;
+  /// The lower garment's waistband follows the body (its boundary loop at the waist is
+  /// pinned to the skinned garment, as an elastic waistband holds real trousers up):
+  /// without it the paper's heavy cloth (1 g per 2 cm vertex) slides down over the hips.
+  bool waistband = true;
 };
 
 class GroundTruthCloth {
@@ -81,6 +85,7 @@ class GroundTruthCloth {
   std::unique_ptr<ClothSolver> solver_;
   std::unique_ptr<BodyCollider> collider_;
   TriMesh bodyMesh_;
+  std::vector<int> waistband_;  ///< model vertices of the lower garment's waist loop
   int pushed_ = 0;
 };
 

@@ -240,6 +240,8 @@ void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha) {
     return;
   }
   bary_[v] = b;
+  const TriangleFrame& tf = triFrame_[t];
+  corners_[v] = {tf.a0, tf.b0, tf.c0, tf.a1, tf.b1, tf.c1};
   const Vec3i& f = faces_[t];
   const Vec3f p = b[0] * bodyVertex(f[0], alpha) + b[1] * bodyVertex(f[1], alpha) +
                   b[2] * bodyVertex(f[2], alpha);
@@ -251,6 +253,7 @@ void BodyCollider::beginFrame(ClothSolver& s) {
   tri_.resize(n, -1);  // last frame's triangles stay as search hints
   bary_.resize(n);
   offset_.resize(n);
+  corners_.resize(n);
   researched_.assign(n, 0);
   buildGrid();
   const std::vector<Vec4f>& x = s.state().x;
@@ -260,7 +263,7 @@ void BodyCollider::beginFrame(ClothSolver& s) {
 }
 
 void BodyCollider::afterStep(ClothSolver& s, int step) {
-  const float alpha = s.bodyAlpha(step);
+  const float alpha = s.bodyAlpha(step), beta = 1.0f - alpha;
   const float invFrame =
       1.0f / (static_cast<float>(s.params().stepsPerFrame) * s.params().dt);
   const float thick = params_.thickness, r2 = params_.searchRadius * params_.searchRadius;
@@ -278,25 +281,20 @@ void BodyCollider::afterStep(ClothSolver& s, int step) {
         ++researched_[v];
         if (tri_[v] < 0) continue;
       }
-      const Vec3i& f = faces_[tri_[v]];
-      const Vec3f a = bodyVertex(f[0], alpha), b = bodyVertex(f[1], alpha),
-                  c = bodyVertex(f[2], alpha);
-      const Vec3f& w = bary_[v];
-      Vec3f p = w[0] * a + w[1] * b + w[2] * c;
+      // The cached contact at alpha (the same arithmetic as bodyVertex, from the copies).
+      const ContactCorners* k = &corners_[v];
+      Vec3f A = beta * k->a0 + alpha * k->a1, B = beta * k->b0 + alpha * k->b1,
+            C = beta * k->c0 + alpha * k->c1;
+      Vec3f p = bary_[v][0] * A + bary_[v][1] * B + bary_[v][2] * C;
       if ((x - p - offset_[v]).squaredNorm() > r2) {
         searchVertex(v, x, alpha);
         ++researched_[v];
         if (tri_[v] < 0) continue;
-        // (the new triangle's point and plane)
-        const Vec3i& g = faces_[tri_[v]];
-        const Vec3f a2 = bodyVertex(g[0], alpha), b2 = bodyVertex(g[1], alpha),
-                    c2 = bodyVertex(g[2], alpha);
-        const Vec3f& w2 = bary_[v];
-        p = w2[0] * a2 + w2[1] * b2 + w2[2] * c2;
+        k = &corners_[v];  // the new triangle's point and plane
+        A = beta * k->a0 + alpha * k->a1, B = beta * k->b0 + alpha * k->b1,
+        C = beta * k->c0 + alpha * k->c1;
+        p = bary_[v][0] * A + bary_[v][1] * B + bary_[v][2] * C;
       }
-      const Vec3i& h = faces_[tri_[v]];
-      const Vec3f A = bodyVertex(h[0], alpha), B = bodyVertex(h[1], alpha),
-                  C = bodyVertex(h[2], alpha);
       Vec3f nrm = (B - A).cross(C - A);
       const float len = nrm.norm();
       if (!(len > 0.0f)) continue;
@@ -306,9 +304,8 @@ void BodyCollider::afterStep(ClothSolver& s, int step) {
       x += (thick - d) * nrm;
       X[v] = toVec4(x);
       const Vec3f& q = bary_[v];
-      const Vec3f vBody = (q[0] * (cur_[h[0]] - prev_[h[0]]) + q[1] * (cur_[h[1]] - prev_[h[1]]) +
-                           q[2] * (cur_[h[2]] - prev_[h[2]])) *
-                          invFrame;
+      const Vec3f vBody =
+          (q[0] * (k->a1 - k->a0) + q[1] * (k->b1 - k->b0) + q[2] * (k->c1 - k->c0)) * invFrame;
       const Vec3f vel = toVec3(V[v]);
       const Vec3f u = vel - vBody;
       const float un = u.dot(nrm);

@@ -141,6 +141,12 @@ class BodyCollider {
   std::vector<Vec3f> bary_;       ///< barycentric coordinates of the contact point
   std::vector<Vec3f> offset_;     ///< x - p at the search (x alone without contact)
   std::vector<int> researched_;   ///< per vertex, re-searches in this frame
+  /// Per vertex, the cached triangle's corners at the frame start and end (copied at the
+  /// search), so that every step reads them in sequence instead of from the body arrays.
+  struct ContactCorners {
+    Vec3f a0, b0, c0, a1, b1, c1;
+  };
+  std::vector<ContactCorners> corners_;
 };
 
 }  // namespace simulcap

@@ -3,8 +3,8 @@
 // clip 02_01 (retargeted at 30 fps), with body-cloth collision (cached contact planes on
 // the linearly interpolated body). One iteration = one 30 fps frame = 100 steps of the
 // paper's dt = 0.33 ms, material "middle" (the default). Body poses are precomputed: the
-// iteration measures the simulator only. Cloth-cloth CCD is NOT included (its candidate
-// culling is not fast enough yet; see libcore/cloth/README.md).
+// iteration measures the simulator only. Cloth-cloth CCD between the garments is measured
+// separately, in bench_cloth_ccd.cpp (the same scene with ClothLayerCollider added).
 //
 // Target: <= 7 ms per frame on 2 CPU cores (the paper: 14 ms on a TITAN Xp).
 // Start (GarmentDressing.h, not timed): the rest-pose garments are skinned to the walk's
