@@ -96,16 +96,25 @@ int BodyCollider::contactCount() const {
 }
 
 void BodyCollider::buildGrid() {
-  // The grid holds each triangle's box swept over the frame (it contains the triangle at
-  // every alpha), in cells of about the search radius: a triangle sits in few cells unless
-  // it moves fast, so the cost of a query follows the motion near it, not the fastest
-  // part of the body.
+  // The grid holds each triangle's box swept over the frame in the frame translating with
+  // the body's mean displacement T (it contains the triangle at every alpha, less alpha
+  // T), in cells of about the search radius: a triangle sits in few cells unless it moves
+  // fast relative to the whole body, so the cost of a query follows the motion near it.
+  // Queries at alpha look up p - alpha T; distances do not change under the translation.
+  // The body's common translation over the frame T (the mean displacement) and the
+  // largest displacement beyond it: a vertex with no triangle within searchRadius +
+  // thickness + that residual, moving less than searchRadius relative to the translating
+  // frame (x - alpha T), stays beyond thickness from every triangle during the frame. A
+  // walking body moves ~4.5 cm per frame, mostly the common translation.
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (std::size_t j = 0; j < cur_.size(); ++j) mean += (cur_[j] - prev_[j]).cast<double>();
+  translation_ = (mean / static_cast<double>(std::max<std::size_t>(1, cur_.size()))).cast<float>();
   float maxMove = 0.0f;
   Vec3f lo = Vec3f::Constant(std::numeric_limits<float>::max()), hi = -lo;
   for (std::size_t j = 0; j < cur_.size(); ++j) {
-    maxMove = std::max(maxMove, (cur_[j] - prev_[j]).norm());
-    lo = lo.cwiseMin(prev_[j]).cwiseMin(cur_[j]);
-    hi = hi.cwiseMax(prev_[j]).cwiseMax(cur_[j]);
+    maxMove = std::max(maxMove, (cur_[j] - prev_[j] - translation_).norm());
+    lo = lo.cwiseMin(prev_[j]).cwiseMin(cur_[j] - translation_);
+    hi = hi.cwiseMax(prev_[j]).cwiseMax(cur_[j] - translation_);
   }
   maxMove_ = maxMove;
   cutoff_ = params_.searchRadius + params_.thickness + maxMove;
@@ -140,8 +149,10 @@ void BodyCollider::buildGrid() {
     tf.a1 = cur_[f[0]], tf.b1 = cur_[f[1]], tf.c1 = cur_[f[2]];
     tf.lo0 = tf.a0.cwiseMin(tf.b0).cwiseMin(tf.c0);
     tf.hi0 = tf.a0.cwiseMax(tf.b0).cwiseMax(tf.c0);
-    tf.lo1 = tf.a1.cwiseMin(tf.b1).cwiseMin(tf.c1);
-    tf.hi1 = tf.a1.cwiseMax(tf.b1).cwiseMax(tf.c1);
+    // The end box in the frame translating with T (the grid and the box tests live there:
+    // a triangle at alpha, less alpha T, lies between the start box and this one).
+    tf.lo1 = tf.a1.cwiseMin(tf.b1).cwiseMin(tf.c1) - translation_;
+    tf.hi1 = tf.a1.cwiseMax(tf.b1).cwiseMax(tf.c1) - translation_;
     const Vec3f bl = tf.lo0.cwiseMin(tf.lo1);
     const Vec3f bh = tf.hi0.cwiseMax(tf.hi1);
     for (int a = 0; a < 3; ++a) {
@@ -194,10 +205,11 @@ int BodyCollider::search(const Vec3f& p, float alpha, Vec3f& bary, int hint) con
   };
   if (hint >= 0) test(hint);
   const float reach = std::sqrt(bestD2);
+  const Vec3f pm = p - alpha * translation_;  // p in the translating frame of the grid
   int lo[3], hi[3];
   for (int a = 0; a < 3; ++a) {
-    const float l = (p[a] - reach - gridMin_[a]) * invCell_;
-    const float h = (p[a] + reach - gridMin_[a]) * invCell_;
+    const float l = (pm[a] - reach - gridMin_[a]) * invCell_;
+    const float h = (pm[a] + reach - gridMin_[a]) * invCell_;
     if (h < 0.0f || l >= static_cast<float>(dims_[a])) return best;
     lo[a] = std::max(0, static_cast<int>(l));
     hi[a] = std::min(dims_[a] - 1, static_cast<int>(h));
@@ -214,7 +226,7 @@ int BodyCollider::search(const Vec3f& p, float alpha, Vec3f& bary, int hint) con
           // in sequence from the cell)...
           float d2 = 0.0f;
           for (int a = 0; a < 3; ++a) {
-            const float g = std::max({e.lo[a] - p[a], p[a] - e.hi[a], 0.0f});
+            const float g = std::max({e.lo[a] - pm[a], pm[a] - e.hi[a], 0.0f});
             d2 += g * g;
           }
           if (d2 > bestD2) continue;
@@ -222,7 +234,7 @@ int BodyCollider::search(const Vec3f& p, float alpha, Vec3f& bary, int hint) con
           if (alpha > 0.0f) {
             const TriangleFrame& tf = triFrame_[e.tri];
             const Vec3f lo = beta * tf.lo0 + alpha * tf.lo1, hi = beta * tf.hi0 + alpha * tf.hi1;
-            const Vec3f below = (lo - p).cwiseMax(0.0f), above = (p - hi).cwiseMax(0.0f);
+            const Vec3f below = (lo - pm).cwiseMax(0.0f), above = (pm - hi).cwiseMax(0.0f);
             if ((below + above).squaredNorm() > bestD2 * 1.0001f + 1e-12f) continue;
           }
           test(e.tri);
@@ -236,7 +248,7 @@ void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha) {
   const int t = search(x, alpha, b, tri_[v]);
   tri_[v] = t;
   if (t < 0) {
-    offset_[v] = x;
+    offset_[v] = x - alpha * translation_;  // where it is in the translating frame
     return;
   }
   bary_[v] = b;
@@ -276,7 +288,7 @@ void BodyCollider::afterStep(ClothSolver& s, int step) {
       if (s.isPinned(v)) continue;
       Vec3f x = toVec3(X[v]);
       if (tri_[v] < 0) {
-        if ((x - offset_[v]).squaredNorm() <= r2) continue;
+        if ((x - alpha * translation_ - offset_[v]).squaredNorm() <= r2) continue;
         searchVertex(v, x, alpha);
         ++researched_[v];
         if (tri_[v] < 0) continue;

@@ -10,7 +10,8 @@
 /// alpha B1 with alpha = solver.bodyAlpha(s).
 ///
 /// Once per frame (beginFrame) every cloth vertex x searches its closest body point within
-/// the cutoff R = searchRadius + thickness + max_j |B1_j - B0_j| (a uniform grid of cells
+/// the cutoff R = searchRadius + thickness + max_j |B1_j - B0_j - T| (T the body's mean
+/// displacement over the frame, so a walking body's translation does not count; a uniform grid of cells
 /// of about searchRadius over the triangles' boxes swept over the frame; last frame's
 /// triangle, tried first, keeps the visited region to a few cells) and caches the
 /// triangle t and the barycentric coordinates (b0, b1, b2) of that point. In each step the contact plane moves with the
@@ -24,7 +25,8 @@
 ///
 /// A vertex searches again in a step when it moved more than searchRadius relative to its
 /// cached contact point since the last search (or, without a contact, more than
-/// searchRadius at all: the cutoff then guarantees the body cannot reach it in the frame).
+/// searchRadius relative to the frame translating with T: the cutoff then guarantees the
+/// body cannot reach it in the frame).
 ///
 /// Why a uniform grid and no CGAL AABB tree: the triangles move every frame, so the
 /// structure is cellEntries_), rebuilt per frame. a counting-sort grid is O(n) to build into arrays whose
@@ -129,11 +131,12 @@ class BodyCollider {
   /// (the box at alpha lies within the interpolation of the two boxes).
   struct TriangleFrame {
     Vec3f a0, b0, c0, a1, b1, c1;
-    Vec3f lo0, hi0, lo1, hi1;
+    Vec3f lo0, hi0, lo1, hi1;  ///< boxes at the start and, less T, at the end
   };
   std::vector<CellEntry> cellEntries_;
   std::vector<TriangleFrame> triFrame_;
-  float maxMove_ = 0.0f;
+  float maxMove_ = 0.0f;       ///< largest body displacement beyond the common translation
+  Vec3f translation_ = Vec3f::Zero();  ///< the body's mean displacement over the frame
   std::vector<int> fillCursor_;
 
   // Per cloth vertex cache.
