@@ -13,6 +13,7 @@
 #include <cmath>
 #include <functional>
 #include <map>
+#include <optional>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -460,6 +461,25 @@ std::vector<double> signedDistanceToClosedMesh(const TriMesh& closedMesh,
     const Point p(v.x(), v.y(), v.z());
     const double d = std::sqrt(tree.squared_distance(p));
     out.push_back(side(p) == CGAL::ON_BOUNDED_SIDE ? -d : d);
+  }
+  return out;
+}
+
+std::vector<ClosestMeshPoint> closestPointsOnMesh(const TriMesh& mesh,
+                                                  const std::vector<Vec3f>& points,
+                                                  bool insideTest) {
+  CgalMesh m = toCgal(mesh.vertices, mesh.faces);
+  AabbTree tree(faces(m).first, faces(m).second, m);
+  tree.accelerate_distance_queries();
+  std::optional<CGAL::Side_of_triangle_mesh<CgalMesh, Kernel>> side;
+  if (insideTest) side.emplace(tree);
+  std::vector<ClosestMeshPoint> out(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Point p(points[i].x(), points[i].y(), points[i].z());
+    const auto [c, face] = tree.closest_point_and_primitive(p);
+    out[i].point = Vec3f(float(c.x()), float(c.y()), float(c.z()));
+    out[i].face = static_cast<int>(face.idx());
+    out[i].inside = insideTest && (*side)(p) == CGAL::ON_BOUNDED_SIDE;
   }
   return out;
 }

@@ -1,12 +1,5 @@
 #include "cloth/GarmentDressing.h"
 
-#include <CGAL/AABB_face_graph_triangle_primitive.h>
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Side_of_triangle_mesh.h>
-#include <CGAL/Surface_mesh.h>
-
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -18,49 +11,18 @@
 #include "cloth/Garment.h"
 #include "config/Config.h"
 
+// The CGAL queries live in Garment.cpp (closestPointsOnMesh): one translation unit
+// instantiates the AABB tree, which is the slowest thing to compile in the project.
+
 namespace simulcap {
-
-namespace {
-
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-using Point = Kernel::Point_3;
-using CgalMesh = CGAL::Surface_mesh<Point>;
-using Primitive = CGAL::AABB_face_graph_triangle_primitive<CgalMesh>;
-using AabbTree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
-
-CgalMesh toCgal(const std::vector<Vec3f>& vertices, const std::vector<Vec3i>& faces) {
-  CgalMesh m;
-  for (const Vec3f& v : vertices) m.add_vertex(Point(v.x(), v.y(), v.z()));
-  for (const Vec3i& f : faces) {
-    if (m.add_face(CgalMesh::Vertex_index(f[0]), CgalMesh::Vertex_index(f[1]),
-                   CgalMesh::Vertex_index(f[2])) == CgalMesh::null_face()) {
-      throw std::invalid_argument("body mesh is not a manifold (face cannot be added)");
-    }
-  }
-  return m;
-}
-
-/// Barycentrics of @p p (on or near triangle a, b, c), clamped to the triangle.
-Vec3f barycentrics(const Point& p, const Point& a, const Point& b, const Point& c) {
-  const Kernel::Vector_3 v0 = b - a, v1 = c - a, v2 = p - a;
-  const double d00 = v0 * v0, d01 = v0 * v1, d11 = v1 * v1, d20 = v2 * v0, d21 = v2 * v1;
-  const double den = d00 * d11 - d01 * d01;
-  if (!(std::abs(den) > 0.0)) return Vec3f(1, 0, 0);
-  double y = (d11 * d20 - d01 * d21) / den, z = (d00 * d21 - d01 * d20) / den;
-  y = std::clamp(y, 0.0, 1.0), z = std::clamp(z, 0.0, 1.0 - y);
-  return Vec3f(float(1.0 - y - z), float(y), float(z));
-}
-
-}  // namespace
 
 GarmentBinding bindGarmentToBody(const BodyModel& body, const Eigen::VectorXd& beta,
                                  const TriMesh& garment, int smoothingIterations) {
   const std::vector<Vec3f>& garmentRest = garment.vertices;
   if (garmentRest.empty()) throw std::invalid_argument("bindGarmentToBody: empty garment");
-  const std::vector<Vec3f> rest = restBodyVertices(body, beta);
-  CgalMesh m = toCgal(rest, body.faces);
-  AabbTree tree(CGAL::faces(m).first, CGAL::faces(m).second, m);
-  tree.accelerate_distance_queries();
+  TriMesh restBody;
+  restBody.vertices = restBodyVertices(body, beta);
+  restBody.faces = body.faces;
   GarmentBinding b;
   b.restVertices = garmentRest;
   b.joints.resize(garmentRest.size());
@@ -71,14 +33,13 @@ GarmentBinding bindGarmentToBody(const BodyModel& body, const Eigen::VectorXd& b
       throw std::invalid_argument("bindGarmentToBody: face index out of range");
     }
   }
+  const std::vector<ClosestMeshPoint> closest = closestPointsOnMesh(restBody, garmentRest, false);
   std::vector<float> dense(static_cast<std::size_t>(n) * kJointCount, 0.0f);
   for (int i = 0; i < n; ++i) {
-    const Vec3f& x = garmentRest[i];
-    const auto [c, face] = tree.closest_point_and_primitive(Point(x.x(), x.y(), x.z()));
-    const Vec3i& f = body.faces[face.idx()];
-    const Vec3f bc = barycentrics(c, m.point(CgalMesh::Vertex_index(f[0])),
-                                  m.point(CgalMesh::Vertex_index(f[1])),
-                                  m.point(CgalMesh::Vertex_index(f[2])));
+    const Vec3i& f = body.faces[closest[i].face];
+    Vec3f bc;
+    closestPointOnTriangle(closest[i].point, restBody.vertices[f[0]], restBody.vertices[f[1]],
+                           restBody.vertices[f[2]], bc);
     float* wi = dense.data() + kJointCount * i;
     for (int k = 0; k < 3; ++k) {
       for (int s = 0; s < kMaxInfluences; ++s) {
@@ -149,28 +110,22 @@ std::vector<Vec3f> skinGarment(const GarmentBinding& binding, const SkinningWork
 
 std::vector<int> resolveBodyPenetration(const TriMesh& body, float clearance,
                                         std::vector<Vec3f>& cloth, bool insideOnly) {
-  CgalMesh m = toCgal(body.vertices, body.faces);
-  AabbTree tree(CGAL::faces(m).first, CGAL::faces(m).second, m);
-  tree.accelerate_distance_queries();
-  CGAL::Side_of_triangle_mesh<CgalMesh, Kernel> side(tree);
+  const std::vector<ClosestMeshPoint> closest = closestPointsOnMesh(body, cloth, true);
   std::vector<int> moved;
   for (std::size_t i = 0; i < cloth.size(); ++i) {
-    Vec3f& v = cloth[i];
-    const Point p(v.x(), v.y(), v.z());
-    const auto [c, face] = tree.closest_point_and_primitive(p);
-    const double d = std::sqrt(CGAL::squared_distance(p, c));
-    const bool inside = side(p) == CGAL::ON_BOUNDED_SIDE;
+    const Eigen::Vector3d p = cloth[i].cast<double>(), c = closest[i].point.cast<double>();
+    const double d = (p - c).norm();
+    const bool inside = closest[i].inside;
     if (!inside && (insideOnly || d >= clearance)) continue;
-    Kernel::Vector_3 dir = inside ? c - p : p - c;
+    Eigen::Vector3d dir = inside ? Eigen::Vector3d(c - p) : Eigen::Vector3d(p - c);
     if (d < 1e-9) {
-      const Vec3i& f = body.faces[face.idx()];
-      const Vec3f n = (body.vertices[f[1]] - body.vertices[f[0]])
-                          .cross(body.vertices[f[2]] - body.vertices[f[0]]);
-      dir = Kernel::Vector_3(n.x(), n.y(), n.z());
+      const Vec3i& f = body.faces[closest[i].face];
+      dir = (body.vertices[f[1]] - body.vertices[f[0]])
+                .cross(body.vertices[f[2]] - body.vertices[f[0]])
+                .cast<double>();
     }
-    dir = dir / std::sqrt(dir.squared_length());
-    const Point q = c + double(clearance) * dir;
-    v = Vec3f(float(q.x()), float(q.y()), float(q.z()));
+    const Eigen::Vector3d q = c + double(clearance) * dir.normalized();
+    cloth[i] = q.cast<float>();
     moved.push_back(static_cast<int>(i));
   }
   return moved;
