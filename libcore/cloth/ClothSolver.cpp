@@ -12,32 +12,15 @@
 #include "base/Error.h"
 #include "cloth/ClothForces.h"
 #include "cloth/ClothKernels.h"
+#include "cloth/ClothParallel.h"
 #include "cloth/ClothXpbd.h"
 
 namespace simulcap {
 
 namespace {
 
-/// Runs f(part) for part in [0, parts) with a static part-to-thread mapping (the same
-/// thread gets the same part in every call), inline for a single part.
-template <class F>
-void forParts(int parts, const F& f) {
-  if (parts <= 1) {
-    f(0);
-    return;
-  }
-  tbb::parallel_for(
-      tbb::blocked_range<int>(0, parts, 1),
-      [&](const tbb::blocked_range<int>& r) {
-        for (int part = r.begin(); part != r.end(); ++part) f(part);
-      },
-      tbb::static_partitioner());
-}
-
-/// Start of part @p part of [0, n) split into @p parts nearly equal contiguous ranges.
-int partBegin(int n, int part, int parts) {
-  return static_cast<int>(static_cast<long long>(n) * part / parts);
-}
+using cloth_parallel::forParts;
+using cloth_parallel::partBegin;
 
 /// Parts per step: one per thread of the current arena, fewer for small cloths (a part
 /// below ~256 vertices is not worth a thread).

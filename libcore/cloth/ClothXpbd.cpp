@@ -1,5 +1,7 @@
 #include "cloth/ClothXpbd.h"
 
+#include "cloth/ClothParallel.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
@@ -271,25 +273,8 @@ void projectHinges(const int* const* v, const float* restAngle, const float* edg
 
 namespace {
 
-/// Runs f(part) for part in [0, parts) with a static part-to-thread mapping, inline for a
-/// single part (as ClothSolver.cpp).
-template <class F>
-void forParts(int parts, const F& f) {
-  if (parts <= 1) {
-    f(0);
-    return;
-  }
-  tbb::parallel_for(
-      tbb::blocked_range<int>(0, parts, 1),
-      [&](const tbb::blocked_range<int>& r) {
-        for (int part = r.begin(); part != r.end(); ++part) f(part);
-      },
-      tbb::static_partitioner());
-}
-
-int partBegin(int n, int part, int parts) {
-  return static_cast<int>(static_cast<long long>(n) * part / parts);
-}
+using cloth_parallel::forParts;
+using cloth_parallel::partBegin;
 
 /// Constraints (or vertices) below which a part is not worth a thread.
 constexpr int kMinPerPart = 256;

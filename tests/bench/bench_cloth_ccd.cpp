@@ -13,6 +13,8 @@
 // Run with --benchmark_filter=ClothFrame; compare with bench_cloth_garments back to back.
 
 #include <benchmark/benchmark.h>
+
+#include "GarmentWalkScene.h"
 #include <tbb/global_control.h>
 
 #include <algorithm>
@@ -38,50 +40,8 @@ namespace {
 
 using namespace simulcap;
 
-struct Scene {
-  BodyModel body;
-  TriMesh garments;                            ///< T-shirt + trousers, rest pose
-  int shirtVertices = 0;                       ///< the first ones
-  std::vector<std::vector<Vec3f>> bodyFrames;  ///< posed body per frame
-  std::vector<Vec3f> dressed;                  ///< the garments skinned to frame 0
-};
-
-void append(TriMesh& into, const TriMesh& m) {
-  const int offset = static_cast<int>(into.vertices.size());
-  into.vertices.insert(into.vertices.end(), m.vertices.begin(), m.vertices.end());
-  for (const Vec3i& f : m.faces) into.faces.push_back(f + Vec3i::Constant(offset));
-}
-
-/// @brief Built once: body, garments (rest pose), the dressing motion and the walk (as in
-/// bench_cloth_garments.cpp).
-const Scene& scene() {
-  static const Scene s = [] {
-    Scene sc;
-    sc.body = makeDefaultBody();
-    const Eigen::VectorXd beta = Eigen::VectorXd::Zero(sc.body.shapeCount());
-    append(sc.garments, makeGarment(sc.body, beta, GarmentType::kTShirt));
-    sc.shirtVertices = static_cast<int>(sc.garments.vertices.size());
-    append(sc.garments, makeGarment(sc.body, beta, GarmentType::kTrousers));
-    RetargetOptions options;
-    options.targetFps = 30;
-    options.restFloorY = 0.0;
-    const PoseSequence walk = importBvh(std::filesystem::path(SIMULCAP_CMU_DIR) / "02_01.bvh",
-                                        defaultBodyGeneratorJoints(), options);
-    const SkinningModel skin = SkinningModel::prepare(sc.body);
-    SkinningWorkspace ws(skin);
-    for (const BodyPose& pose : walk.frames) {
-      skinBody(skin, pose, beta, ws);
-      std::vector<Vec3f> b(sc.body.vertexCount());
-      for (int v = 0; v < sc.body.vertexCount(); ++v) b[v] = ws.vertex(v).cast<float>();
-      sc.bodyFrames.push_back(std::move(b));
-    }
-    const GarmentBinding binding = bindGarmentToBody(sc.body, beta, sc.garments);
-    skinBody(skin, walk.frames[0], beta, ws);
-    sc.dressed = skinGarment(binding, ws);
-    return sc;
-  }();
-  return s;
-}
+using Scene = bench::GarmentWalkScene;
+const Scene& scene() { return bench::garmentWalkScene(); }
 
 /// Shirt vertices over the trousers (closest trousers point inside a triangle, within
 /// 3 cm) and those of them on the inner side of that triangle (brute force, untimed).

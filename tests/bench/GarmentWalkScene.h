@@ -1,0 +1,64 @@
+#pragma once
+// The scene of the cloth frame benchmarks (bench_cloth_garments, bench_cloth_ccd): a
+// T-shirt plus trousers at 2 cm made on the default body, the body posed through CMU clip
+// 02_01 (retargeted at 30 fps), and the garments skinned to the walk's first pose. Built
+// once per process (untimed).
+
+#include <filesystem>
+#include <vector>
+
+#include "body/DefaultBody.h"
+#include "body/Retarget.h"
+#include "body/Skinning.h"
+#include "cloth/Garment.h"
+#include "cloth/GarmentDressing.h"
+
+#ifndef SIMULCAP_CMU_DIR
+#define SIMULCAP_CMU_DIR "../shared/data/cmu-mocap"
+#endif
+
+namespace simulcap::bench {
+
+struct GarmentWalkScene {
+  BodyModel body;
+  TriMesh garments;                            ///< T-shirt + trousers, rest pose
+  int shirtVertices = 0;                       ///< the first ones
+  std::vector<std::vector<Vec3f>> bodyFrames;  ///< posed body per frame
+  std::vector<Vec3f> dressed;                  ///< the garments skinned to frame 0
+};
+
+inline const GarmentWalkScene& garmentWalkScene() {
+  static const GarmentWalkScene s = [] {
+    GarmentWalkScene sc;
+    sc.body = makeDefaultBody();
+    const Eigen::VectorXd beta = Eigen::VectorXd::Zero(sc.body.shapeCount());
+    auto append = [&](const TriMesh& m) {
+      const int offset = static_cast<int>(sc.garments.vertices.size());
+      sc.garments.vertices.insert(sc.garments.vertices.end(), m.vertices.begin(), m.vertices.end());
+      for (const Vec3i& f : m.faces) sc.garments.faces.push_back(f + Vec3i::Constant(offset));
+    };
+    append(makeGarment(sc.body, beta, GarmentType::kTShirt));
+    sc.shirtVertices = static_cast<int>(sc.garments.vertices.size());
+    append(makeGarment(sc.body, beta, GarmentType::kTrousers));
+    RetargetOptions options;
+    options.targetFps = 30;
+    options.restFloorY = 0.0;
+    const PoseSequence walk = importBvh(std::filesystem::path(SIMULCAP_CMU_DIR) / "02_01.bvh",
+                                        defaultBodyGeneratorJoints(), options);
+    const SkinningModel skin = SkinningModel::prepare(sc.body);
+    SkinningWorkspace ws(skin);
+    for (const BodyPose& pose : walk.frames) {
+      skinBody(skin, pose, beta, ws);
+      std::vector<Vec3f> b(sc.body.vertexCount());
+      for (int v = 0; v < sc.body.vertexCount(); ++v) b[v] = ws.vertex(v).cast<float>();
+      sc.bodyFrames.push_back(std::move(b));
+    }
+    const GarmentBinding binding = bindGarmentToBody(sc.body, beta, sc.garments);
+    skinBody(skin, walk.frames[0], beta, ws);
+    sc.dressed = skinGarment(binding, ws);
+    return sc;
+  }();
+  return s;
+}
+
+}  // namespace simulcap::bench
