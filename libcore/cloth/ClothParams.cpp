@@ -26,8 +26,6 @@ const char* integratorName(ClothIntegrator integrator) {
       return "symplectic_euler";
     case ClothIntegrator::kXpbd:
       return "xpbd";
-    case ClothIntegrator::kImplicitEuler:
-      return "implicit_euler";
   }
   return "?";
 }
@@ -47,10 +45,6 @@ ClothIntegrator parseIntegrator(const std::string& s) {
     return ClothIntegrator::kSymplecticEuler;
   }
   if (s == integratorName(ClothIntegrator::kXpbd)) return ClothIntegrator::kXpbd;
-  if (s == integratorName(ClothIntegrator::kImplicitEuler)) {
-    throw UsageError("config key \"cloth.integrator\": \"" + s +
-                     "\" is planned but not implemented yet (available: symplectic_euler, xpbd)");
-  }
   throw UsageError("config key \"cloth.integrator\": unknown value \"" + s +
                    "\" (expected symplectic_euler or xpbd)");
 }
@@ -135,10 +129,6 @@ std::string ClothParams::validate() const {
   if (xpbdSubsteps < 1) return "cloth.xpbd_substeps must be >= 1, got " + str(xpbdSubsteps);
   if (xpbdIterations < 1) {
     return "cloth.xpbd_iterations must be >= 1, got " + str(xpbdIterations);
-  }
-  if (integrator == ClothIntegrator::kImplicitEuler) {
-    return std::string("cloth.integrator \"") + integratorName(integrator) +
-           "\" is not implemented yet";
   }
   return {};
 }

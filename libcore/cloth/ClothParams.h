@@ -32,14 +32,11 @@ enum class ClothIntegrator {
   /// stretch and dihedral constraints, a second, independent scheme for ground truth
   /// (ClothXpbd.h; xpbdSubsteps, xpbdIterations).
   kXpbd,
-  /// Planned: linearly implicit (backward) Euler (Baraff and Witkin 1998). Not
-  /// implemented yet.
-  kImplicitEuler,
 };
 
 /// @brief Config spelling of a damping mode ("force", "linear", "per_step").
 const char* dampingModeName(DampingMode mode);
-/// @brief Config spelling of an integrator ("symplectic_euler", "xpbd", "implicit_euler").
+/// @brief Config spelling of an integrator ("symplectic_euler", "xpbd").
 const char* integratorName(ClothIntegrator integrator);
 
 struct ClothParams {

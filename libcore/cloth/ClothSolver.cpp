@@ -201,9 +201,6 @@ void ClothSolver::step() {
         throwDiverged(xpbd_->previousPositions());
       }
       break;
-    default:
-      throw UsageError(std::string("cloth integrator \"") + integratorName(params_.integrator) +
-                       "\" is not implemented yet");
   }
   ++totalSteps_;
 }

@@ -248,7 +248,7 @@ TEST(ClothParams, RejectsBadValues) {
     EXPECT_NE(std::string(e.what()).find("soft, middle, hard"), std::string::npos) << e.what();
   }
   Config x = c;
-  x.set("cloth.integrator=implicit_euler");  // planned, not implemented
+  x.set("cloth.integrator=implicit_euler");  // not one of symplectic_euler, xpbd
   EXPECT_THROW(ClothParams::fromConfig(x), UsageError);
   Config d = c;
   d.set("cloth.damping_mode=quadratic");

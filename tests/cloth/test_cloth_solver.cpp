@@ -448,13 +448,14 @@ TEST(ClothSolver, ExternalForceGravityAndVelocitySnapshots) {
   }
 }
 
-TEST(ClothSolver, RejectsBadParametersAndUnimplementedIntegrators) {
+TEST(ClothSolver, RejectsBadParameters) {
   const ClothModel m = ClothModel::fromElements({Vec3f(0, 0, 0)}, {0.001f}, {}, {});
   ClothParams p;
   p.dt = 0.0f;
   EXPECT_THROW(ClothSolver s(m, p), UsageError);
   p = ClothParams();
-  p.integrator = ClothIntegrator::kImplicitEuler;
+  p.integrator = ClothIntegrator::kXpbd;
+  p.xpbdSubsteps = 0;
   EXPECT_THROW(ClothSolver s(m, p), UsageError);
 }
 
