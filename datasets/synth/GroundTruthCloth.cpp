@@ -8,16 +8,6 @@ namespace simulcap {
 
 namespace {
 
-TriMesh concatenate(const TriMesh& a, const TriMesh& b) {
-  TriMesh m = a;
-  const int offset = static_cast<int>(a.vertices.size());
-  m.vertices.insert(m.vertices.end(), b.vertices.begin(), b.vertices.end());
-  for (const Vec3i& f : b.faces) m.faces.push_back(f + Vec3i::Constant(offset));
-  m.normals.clear();
-  m.colors.clear();
-  return m;
-}
-
 TriMesh slice(const std::vector<Vec3f>& x, const TriMesh& rest, int offset) {
   TriMesh m;
   m.vertices.assign(x.begin() + offset, x.begin() + offset + rest.vertices.size());
@@ -35,7 +25,8 @@ GroundTruthCloth::GroundTruthCloth(const BodyModel& body, const GroundTruthCloth
   const Eigen::VectorXd beta = Eigen::VectorXd::Zero(body.shapeCount());
   upperRest_ = makeGarment(body, beta, options.upper, g);
   lowerRest_ = makeGarment(body, beta, options.lower, g);
-  const TriMesh both = concatenate(upperRest_, lowerRest_);
+  TriMesh both = upperRest_;
+  appendMesh(both, lowerRest_);
   binding_ = bindGarmentToBody(body, beta, both, options.dressing.weightSmoothingIterations);
   solver_ = std::make_unique<ClothSolver>(
       ClothModel::fromMesh(both, options.params.arealDensity(), "ground-truth garments"),

@@ -47,19 +47,6 @@ void positive(double v, const std::string& key) {
   if (!(v > 0.0) || !std::isfinite(v)) throw UsageError("config: " + key + " must be > 0");
 }
 
-/// Rigid transform of a point.
-Vec3f apply(const Eigen::Matrix4f& T, const Vec3f& p) {
-  return T.topLeftCorner<3, 3>() * p + T.topRightCorner<3, 1>();
-}
-
-/// Inverse of a rigid transform.
-Eigen::Matrix4f rigidInverse(const Eigen::Matrix4f& T) {
-  Eigen::Matrix4f inv = Eigen::Matrix4f::Identity();
-  inv.topLeftCorner<3, 3>() = T.topLeftCorner<3, 3>().transpose();
-  inv.topRightCorner<3, 1>() = -T.topLeftCorner<3, 3>().transpose() * T.topRightCorner<3, 1>();
-  return inv;
-}
-
 /// Rest joints of a body model at its template (beta = 0).
 JointPositions restJointsOf(const BodyModel& body) {
   const SkinningModel skin = SkinningModel::prepare(body);
@@ -163,14 +150,6 @@ SynthSpec SynthSpec::fromConfig(const Config& c) {
   return s;
 }
 
-TriMesh transformMesh(const TriMesh& mesh, const Eigen::Matrix4f& T) {
-  TriMesh out = mesh;
-  const Eigen::Matrix3f R = T.topLeftCorner<3, 3>();
-  for (Vec3f& v : out.vertices) v = apply(T, v);
-  for (Vec3f& n : out.normals) n = R * n;
-  return out;
-}
-
 SynthGenerator::SynthGenerator(const SynthSpec& spec, const BodyModel& pipelineBody,
                                std::uint32_t seed)
     : spec_(spec), seed_(seed) {
@@ -238,6 +217,10 @@ SynthGenerator::SynthGenerator(const SynthSpec& spec, const BodyModel& pipelineB
   env.rearWallDistanceM = spec.cameraDistanceM + 1.0f;
   env.wallDistanceM = spec.cameraDistanceM;
   environment_ = makeEnvironment(env);
+  // Rendering happens in main-camera coordinates: the environment moves there once.
+  for (TriMesh* m : {&environment_.floor, &environment_.wall, &environment_.rearWall}) {
+    *m = transformMesh(*m, main_.worldToCamera);
+  }
   // The main camera must see the subject in every frame: all 24 joints in front of it and
   // inside the image (with a margin for the limbs around them).
   const double margin = 4.0;
@@ -314,21 +297,12 @@ SynthScene SynthGenerator::scene() const {
 }
 
 SynthImages SynthGenerator::render(const SynthScene& scene) const {
-  // Everything is rendered in main-camera coordinates: the main camera at the identity,
-  // the back camera through the inverse of T_main_from_back.
+  // Everything is rendered in main-camera coordinates (the environment was moved there
+  // once): the main camera at the identity, the back camera from main coordinates.
   const Eigen::Matrix4f worldToMain = main_.worldToCamera;
-  const TriMesh floor = transformMesh(environment_.floor, worldToMain);
-  const TriMesh wall = transformMesh(environment_.wall, worldToMain);
-  const TriMesh rear = transformMesh(environment_.rearWall, worldToMain);
-  const std::vector<Vec3f> upperRest = cloth_->upperRest().vertices;
-  const std::vector<Vec3f> lowerRest = cloth_->lowerRest().vertices;
+  const std::vector<Vec3f>& upperRest = cloth_->upperRest().vertices;
+  const std::vector<Vec3f>& lowerRest = cloth_->lowerRest().vertices;
   std::vector<SynthSurface> surfaces = environment_.surfaces();
-  // environment_.surfaces() points at the world meshes: re-point them at the copies.
-  for (SynthSurface& s : surfaces) {
-    if (s.mesh == &environment_.floor) s.mesh = &floor;
-    else if (s.mesh == &environment_.wall) s.mesh = &wall;
-    else if (s.mesh == &environment_.rearWall) s.mesh = &rear;
-  }
   SynthSurface body;
   body.mesh = &scene.body;
   body.label = 3;
@@ -355,7 +329,7 @@ SynthImages SynthGenerator::render(const SynthScene& scene) const {
 
   SynthImages out;
   out.main = renderSynthView(spec_.camera, Eigen::Matrix4f::Identity(), surfaces, light);
-  out.back = renderSynthView(spec_.camera, rigidInverse(mainFromCamera(main_, back_)), surfaces,
+  out.back = renderSynthView(spec_.camera, back_.worldToCamera * main_.cameraToWorld(), surfaces,
                              light);
   // Independent noise per camera: the back camera draws from another seed stream.
   const std::uint64_t seed = seed_;

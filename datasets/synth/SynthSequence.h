@@ -138,12 +138,9 @@ class SynthGenerator {
   PoseSequence poses_;
   int turnaroundFrames_ = 0;
   SynthCameraPose main_, back_;
-  SynthEnvironmentMeshes environment_;
+  SynthEnvironmentMeshes environment_;  ///< in main-camera coordinates
   std::unique_ptr<GroundTruthCloth> cloth_;
   int current_ = -1;
 };
-
-/// @brief A rigid 4x4 transform applied to a mesh (vertices and normals).
-TriMesh transformMesh(const TriMesh& mesh, const Eigen::Matrix4f& T);
 
 }  // namespace simulcap

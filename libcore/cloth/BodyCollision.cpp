@@ -116,7 +116,6 @@ void BodyCollider::buildGrid() {
     lo = lo.cwiseMin(prev_[j]).cwiseMin(cur_[j] - translation_);
     hi = hi.cwiseMax(prev_[j]).cwiseMax(cur_[j] - translation_);
   }
-  maxMove_ = maxMove;
   cutoff_ = params_.searchRadius + params_.thickness + maxMove;
   // Cells of about the search radius (a query with a cached contact visits a handful),
   // fewer than ~2M cells.

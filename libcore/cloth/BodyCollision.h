@@ -135,7 +135,6 @@ class BodyCollider {
   };
   std::vector<CellEntry> cellEntries_;
   std::vector<TriangleFrame> triFrame_;
-  float maxMove_ = 0.0f;       ///< largest body displacement beyond the common translation
   Vec3f translation_ = Vec3f::Zero();  ///< the body's mean displacement over the frame
   std::vector<int> fillCursor_;
 

@@ -38,21 +38,16 @@ double mpjpe(const JointSet& predicted, const JointSet& truth) {
 
 Similarity procrustesAlign(const JointSet& source, const JointSet& target) {
   requireJointPair(source, target, "procrustesAlign");
-  const double n = double(source.rows());
-  const Eigen::RowVector3d mx = source.colwise().mean(), my = target.colwise().mean();
-  const JointSet X = source.rowwise() - mx, Y = target.rowwise() - my;
-  const double var_x = X.squaredNorm() / n;
-  if (!(var_x > 0)) {
+  const JointSet X = source.rowwise() - source.colwise().mean();
+  if (!(X.squaredNorm() > 0)) {
     throw std::invalid_argument("procrustesAlign: the source joints all coincide");
   }
-  const Eigen::Matrix3d sigma = Y.transpose() * X / n;  // (1/N) sum Y_k X_k^T
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(sigma, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Vector3d s_diag(1, 1, 1);
-  if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0) s_diag.z() = -1;
+  // Umeyama 1991 (rotation with det +1, translation, scale), as Eigen implements it.
+  const Eigen::Matrix4d T = Eigen::umeyama(source.transpose(), target.transpose(), true);
   Similarity out;
-  out.rotation = svd.matrixU() * s_diag.asDiagonal() * svd.matrixV().transpose();
-  out.scale = svd.singularValues().dot(s_diag) / var_x;
-  out.translation = my.transpose() - out.scale * out.rotation * mx.transpose();
+  out.scale = T.topLeftCorner<3, 3>().col(0).norm();
+  out.rotation = T.topLeftCorner<3, 3>() / out.scale;
+  out.translation = T.topRightCorner<3, 1>();
   return out;
 }
 

@@ -9,7 +9,7 @@
 /// form (Umeyama 1991): with means mx, my, centred X_k = x_k - mx, Y_k = y_k - my,
 ///   var_x = (1/N) sum |X_k|^2,  Sigma = (1/N) sum Y_k X_k^T = U D V^T (SVD),
 ///   S = diag(1, 1, det(U) det(V) < 0 ? -1 : 1),  R = U S V^T,
-///   s = trace(D S) / var_x,  t = my - s R mx.
+///   s = trace(D S) / var_x,  t = my - s R mx   (computed by Eigen::umeyama).
 /// Units are the input's (metres here; reports print millimetres). A sequence's figure is
 /// the mean over frames of the per-frame values (frames weigh equally).
 

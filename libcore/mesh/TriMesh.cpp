@@ -153,4 +153,32 @@ TriMesh sortVerticesSpatially(const TriMesh& mesh) {
   return out;
 }
 
+void appendMesh(TriMesh& into, const TriMesh& part) {
+  const bool empty = into.vertices.empty();
+  const bool normals = empty ? part.hasNormals() : into.hasNormals() && part.hasNormals();
+  const bool colors = empty ? part.hasColors() : into.hasColors() && part.hasColors();
+  const int offset = static_cast<int>(into.vertices.size());
+  into.vertices.insert(into.vertices.end(), part.vertices.begin(), part.vertices.end());
+  if (normals) {
+    into.normals.insert(into.normals.end(), part.normals.begin(), part.normals.end());
+  } else {
+    into.normals.clear();
+  }
+  if (colors) {
+    into.colors.insert(into.colors.end(), part.colors.begin(), part.colors.end());
+  } else {
+    into.colors.clear();
+  }
+  for (const Vec3i& f : part.faces) into.faces.push_back(f + Vec3i::Constant(offset));
+}
+
+TriMesh transformMesh(const TriMesh& mesh, const Eigen::Matrix4f& T) {
+  TriMesh out = mesh;
+  const Eigen::Matrix3f R = T.topLeftCorner<3, 3>();
+  const Vec3f t = T.topRightCorner<3, 1>();
+  for (Vec3f& v : out.vertices) v = R * v + t;
+  for (Vec3f& n : out.normals) n = R * n;
+  return out;
+}
+
 }  // namespace simulcap

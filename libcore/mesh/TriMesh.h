@@ -29,11 +29,19 @@ struct TriMesh {
 /// @brief Area-weighted vertex normals (unit length; zero for isolated vertices).
 void computeVertexNormals(TriMesh& mesh);
 
+/// @brief Appends @p part to @p into (its faces re-indexed after into's vertices). Normals
+/// and colours are kept where both meshes have them (or @p into is empty), else dropped.
+void appendMesh(TriMesh& into, const TriMesh& part);
+
+/// @brief @p mesh under the rigid transform @p T (p' = R p + t; normals rotated).
+TriMesh transformMesh(const TriMesh& mesh, const Eigen::Matrix4f& T);
+
 /// @brief Renumbers the vertices in Morton (z-order) of their positions (10 bits per axis
 /// over the bounding box; ties keep the old order) and sorts the faces by their smallest
 /// new index, carrying normals and colours along: neighbours in space become neighbours
 /// in memory, which the per-vertex loops of the simulator and the collision searches
-/// gather from. The surface is unchanged; face orientation is kept.
+/// gather from. The surface is unchanged; face orientation is kept. (CGAL's spatial_sort
+/// would do too, but the mesh module stays free of CGAL; a Morton key is enough here.)
 TriMesh sortVerticesSpatially(const TriMesh& mesh);
 
 /// @brief Empty string if the mesh is well formed (indices in range, finite positions,

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "base/Error.h"
+#include "base/Files.h"
 #include "base/Log.h"
 #include "body/BodyModelIO.h"
 #include "body/DefaultBody.h"
@@ -20,9 +21,7 @@ using namespace simulcap;
 namespace {
 
 std::string frameName(const char* folder, int frame, const char* ext) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%s/%06d%s", folder, frame, ext);
-  return buf;
+  return std::string(folder) + "/" + frameFileName(frame, ext);
 }
 
 /// The files of one frame; a frame is done when all exist.
@@ -48,12 +47,15 @@ cv::Mat cleanDepthMm(const cv::Mat& depthM, double scale) {
   return out;
 }
 
+/// A cloth checkpoint (count, then the floats), written atomically.
 void writeFloats(const fs::path& file, const std::vector<float>& v) {
-  std::ofstream os(file, std::ios::binary);
-  const std::uint64_t n = v.size();
-  os.write(reinterpret_cast<const char*>(&n), sizeof n);
-  os.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(4 * v.size()));
-  if (!os) throw std::runtime_error(file.string() + ": cannot write");
+  writeFileAtomic(file, [&](const fs::path& tmp) {
+    std::ofstream os(tmp, std::ios::binary);
+    const std::uint64_t n = v.size();
+    os.write(reinterpret_cast<const char*>(&n), sizeof n);
+    os.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(4 * v.size()));
+    if (!os) throw std::runtime_error(tmp.string() + ": cannot write");
+  });
 }
 
 std::vector<float> readFloats(const fs::path& file) {
@@ -181,12 +183,8 @@ int main(int argc, char** argv) {
           });
           if (i == 0) {  // the canonical frame: the first turn-around frame, A-pose
             TriMesh dressed = scene.body;
-            for (const TriMesh* g : {&scene.upper, &scene.lower}) {
-              const int offset = static_cast<int>(dressed.vertices.size());
-              dressed.vertices.insert(dressed.vertices.end(), g->vertices.begin(), g->vertices.end());
-              dressed.normals.insert(dressed.normals.end(), g->normals.begin(), g->normals.end());
-              for (const Vec3i& f : g->faces) dressed.faces.push_back(f + Vec3i::Constant(offset));
-            }
+            appendMesh(dressed, scene.upper);
+            appendMesh(dressed, scene.lower);
             out.write("gt/canonical/body.ply", [&](const fs::path& t) { writePly(t, scene.body); });
             out.write("gt/canonical/upper.ply", [&](const fs::path& t) { writePly(t, scene.upper); });
             out.write("gt/canonical/lower.ply", [&](const fs::path& t) { writePly(t, scene.lower); });
@@ -195,10 +193,7 @@ int main(int argc, char** argv) {
           writer.writeFrame(i, im.mainSensor.color, im.mainSensor.depth);
         }
         if (i % synthSpec.checkpointEvery == 0 && i + 1 < n) {
-          const fs::path file = checkpoints / ("cloth_" + std::to_string(i) + ".bin");
-          const fs::path tmp = checkpoints / (".cloth_" + std::to_string(i) + ".tmp");
-          writeFloats(tmp, gen.saveState());
-          fs::rename(tmp, file);
+          writeFloats(checkpoints / ("cloth_" + std::to_string(i) + ".bin"), gen.saveState());
         }
         progress.tick();
       }

@@ -10,6 +10,9 @@
 #include "body/DefaultBody.h"
 #include "body/Retarget.h"
 #include "body/Skinning.h"
+#include "cloth/BodyCollision.h"
+#include "cloth/ClothParams.h"
+#include "cloth/ClothSolver.h"
 #include "cloth/Garment.h"
 #include "cloth/GarmentDressing.h"
 
@@ -32,14 +35,9 @@ inline const GarmentWalkScene& garmentWalkScene() {
     GarmentWalkScene sc;
     sc.body = makeDefaultBody();
     const Eigen::VectorXd beta = Eigen::VectorXd::Zero(sc.body.shapeCount());
-    auto append = [&](const TriMesh& m) {
-      const int offset = static_cast<int>(sc.garments.vertices.size());
-      sc.garments.vertices.insert(sc.garments.vertices.end(), m.vertices.begin(), m.vertices.end());
-      for (const Vec3i& f : m.faces) sc.garments.faces.push_back(f + Vec3i::Constant(offset));
-    };
-    append(makeGarment(sc.body, beta, GarmentType::kTShirt));
+    appendMesh(sc.garments, makeGarment(sc.body, beta, GarmentType::kTShirt));
     sc.shirtVertices = static_cast<int>(sc.garments.vertices.size());
-    append(makeGarment(sc.body, beta, GarmentType::kTrousers));
+    appendMesh(sc.garments, makeGarment(sc.body, beta, GarmentType::kTrousers));
     RetargetOptions options;
     options.targetFps = 30;
     options.restFloorY = 0.0;
@@ -59,6 +57,30 @@ inline const GarmentWalkScene& garmentWalkScene() {
     return sc;
   }();
   return s;
+}
+
+/// @brief The scene's garments as the paper's default cloth (material middle, dt 0.33 ms,
+/// 100 steps per frame), with body collision, dressed and settled on the walk's first pose.
+struct DressedWalk {
+  ClothSolver solver;
+  BodyCollider collider;
+};
+
+inline DressedWalk dressedWalk(const GarmentWalkScene& sc) {
+  ClothParams params;  // the paper's defaults (config "cloth")
+  params.material = "middle";
+  params.stretchK = 800.0f;
+  params.torsionW = 0.05f;
+  DressedWalk d{ClothSolver(ClothModel::fromMesh(sc.garments, params.arealDensity(),
+                                                 "shirt+trousers"),
+                            params),
+                BodyCollider(sc.body.faces, sc.bodyFrames[0])};
+  d.solver.setGravityDirection(Vec3f(0, -1, 0));  // the body frame is y up, floor at y = 0
+  TriMesh firstBody;
+  firstBody.vertices = sc.bodyFrames[0];
+  firstBody.faces = sc.body.faces;
+  dressAndSettle(d.solver, d.collider, firstBody, sc.dressed, DressingParams{});
+  return d;
 }
 
 }  // namespace simulcap::bench

@@ -91,18 +91,10 @@ void BM_ClothFrame_TShirtTrousers_DefaultBodyWalk_WithLayerCcd(benchmark::State&
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
                               static_cast<std::size_t>(state.range(0)));
   const Scene& sc = scene();
-  ClothParams params;  // as bench_cloth_garments: middle, dt 0.33 ms, 100 steps
-  params.material = "middle";
-  params.stretchK = 800.0f;
-  params.torsionW = 0.05f;
-  ClothSolver solver(ClothModel::fromMesh(sc.garments, params.arealDensity(), "shirt+trousers"),
-                     params);
-  solver.setGravityDirection(Vec3f(0, -1, 0));  // the body frame is y up, floor at y = 0
-  BodyCollider collider(sc.body.faces, sc.bodyFrames[0]);
-  TriMesh firstBody;
-  firstBody.vertices = sc.bodyFrames[0];
-  firstBody.faces = sc.body.faces;
-  dressAndSettle(solver, collider, firstBody, sc.dressed, DressingParams{});
+  bench::DressedWalk walk = bench::dressedWalk(sc);
+  ClothSolver& solver = walk.solver;
+  BodyCollider& collider = walk.collider;
+  const ClothParams& params = solver.params();
   const double kinetic = solver.energy().kinetic;
   if (!(kinetic < 1.0)) {
     state.SkipWithError(("cloth not at rest after dressing: kinetic energy " +

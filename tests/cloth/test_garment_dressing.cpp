@@ -123,10 +123,7 @@ TEST(GarmentDressing, ShirtAndTrousersSettleOnAStrideWithoutPenetration) {
   // to the first pose, push out, settle. It must stay finite and outside the body.
   const Fixture& f = fixture();
   TriMesh both = f.shirt;
-  const int offset = static_cast<int>(both.vertices.size());
-  both.vertices.insert(both.vertices.end(), f.trousers.vertices.begin(), f.trousers.vertices.end());
-  for (const Vec3i& t : f.trousers.faces) both.faces.push_back(t + Vec3i::Constant(offset));
-  both.normals.clear();
+  appendMesh(both, f.trousers);
   const BodyPose pose = stridePose();
   const GarmentBinding b = bindGarmentToBody(f.body, f.beta, both);
   const TriMesh body = posedBody(pose);

@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <Eigen/LU>
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
@@ -59,20 +60,6 @@ class SynthTiny : public ::testing::Test {
 fs::path* SynthTiny::dir_ = nullptr;
 std::string* SynthTiny::err_ = nullptr;
 int SynthTiny::code_ = -1;
-
-Eigen::Matrix4f inverseRigid(const Eigen::Matrix4d& T) {
-  Eigen::Matrix4d inv = Eigen::Matrix4d::Identity();
-  inv.topLeftCorner<3, 3>() = T.topLeftCorner<3, 3>().transpose();
-  inv.topRightCorner<3, 1>() = -T.topLeftCorner<3, 3>().transpose() * T.topRightCorner<3, 1>();
-  return inv.cast<float>();
-}
-
-TriMesh transformed(const TriMesh& m, const Eigen::Matrix4f& T) {
-  TriMesh out = m;
-  for (Vec3f& v : out.vertices) v = T.topLeftCorner<3, 3>() * v + T.topRightCorner<3, 1>();
-  out.normals.clear();
-  return out;
-}
 
 TEST_F(SynthTiny, PassesTheReaderValidationWithRangesReferenceAndGroundTruth) {
   const RgbdSequence seq = RgbdSequence::open(*dir_);
@@ -145,21 +132,18 @@ TEST_F(SynthTiny, BothCamerasSeeTheSameGroundTruthThroughTheirTransform) {
   const CameraInfo& back = seq.reference("back").camera();
   ASSERT_TRUE(back.T_main_from_cam.has_value());
   const Eigen::Matrix4d Tmb = *back.T_main_from_cam;
-  const Eigen::Matrix4f backFromMain = inverseRigid(Tmb);
+  const Eigen::Matrix4f backFromMain = Tmb.inverse().cast<float>();
   const int i = seq.frameCount() / 2;
   char name[32];
   std::snprintf(name, sizeof name, "%06d", i);
   TriMesh all;
   for (const char* part : {"body", "upper", "lower"}) {
-    const TriMesh m = readPly(*dir_ / "gt/mesh" / name / (std::string(part) + ".ply"));
-    const int offset = static_cast<int>(all.vertices.size());
-    all.vertices.insert(all.vertices.end(), m.vertices.begin(), m.vertices.end());
-    for (const Vec3i& f : m.faces) all.faces.push_back(f + Vec3i::Constant(offset));
+    appendMesh(all, readPly(*dir_ / "gt/mesh" / name / (std::string(part) + ".ply")));
   }
   // Back-camera pixels of the subject (the GT meshes rendered through the back camera),
   // lifted from the written clean back depth into main coordinates, lie on the GT meshes.
   Rasterizer r(back.intrinsics);
-  r.draw(transformed(all, backFromMain), 0);
+  r.draw(all, backFromMain, 0);
   const RasterBuffers& buf = r.buffers();
   auto layerAt = [&](int x, int y) { return buf.layer_id[buf.index(x, y)]; };
   const cv::Mat depth =
