@@ -34,9 +34,12 @@ function(simulcap_stage name)
   target_link_libraries(simulcap-${name} PRIVATE simulcap_options ${S_DEPS})
 endfunction()
 
-# simulcap_test(NAME SOURCES ... DEPS ...): a GoogleTest binary registered with ctest.
+# simulcap_test(NAME SOURCES ... DEPS ... [FIXTURE name]): a GoogleTest binary registered
+# with ctest. FIXTURE names a shared synthetic sequence (simulcap_synth_fixture in
+# tests/CMakeLists.txt) that every test of the binary needs: ctest generates it first and
+# passes its folder's parent as SIMULCAP_FIXTURE_DIR (tests/support/SynthFixture.h).
 function(simulcap_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(T "" "FIXTURE" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE simulcap_options ${T_DEPS} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
@@ -45,5 +48,25 @@ function(simulcap_test name)
     SIMULCAP_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
     SIMULCAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   include(GoogleTest)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  if(T_FIXTURE)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300
+                         FIXTURES_REQUIRED ${T_FIXTURE}
+                         ENVIRONMENT SIMULCAP_FIXTURE_DIR=${SIMULCAP_FIXTURE_DIR})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  endif()
+endfunction()
+
+# simulcap_synth_fixture(NAME PRESET SEED): a CTest fixture NAME whose setup test writes
+# `simulcap-synth --preset PRESET --seed SEED` into ${SIMULCAP_FIXTURE_DIR}/NAME once per
+# ctest run (only when a selected test requires it) and whose cleanup test removes it.
+# Keep tests/support/SynthFixture.h's SynthFixtureSpec of the same name in step.
+function(simulcap_synth_fixture name preset seed)
+  set(dir ${SIMULCAP_FIXTURE_DIR}/${name})
+  add_test(NAME fixture.${name}.setup
+           COMMAND ${CMAKE_COMMAND} -DSYNTH=$<TARGET_FILE:simulcap-synth> -DPRESET=${preset}
+                   -DSEED=${seed} -DOUT=${dir} -P ${PROJECT_SOURCE_DIR}/cmake/SynthFixture.cmake)
+  set_tests_properties(fixture.${name}.setup PROPERTIES FIXTURES_SETUP ${name} TIMEOUT 900)
+  add_test(NAME fixture.${name}.cleanup COMMAND ${CMAKE_COMMAND} -E rm -rf ${dir})
+  set_tests_properties(fixture.${name}.cleanup PROPERTIES FIXTURES_CLEANUP ${name})
 endfunction()

@@ -4,7 +4,7 @@
 /// made on the ground-truth body (GarmentDressing.h), skinned to the first pose, settled,
 /// then simulated frame by frame on the moving body with body collision. The settings are
 /// the generator's own (config "synth.gt_cloth"), NOT the capture's: a finer mesh, the
-/// second integrator and a material that is not the capture's default (DESIGN.md, "Data":
+/// second integrator and a material that is not the capture's default (docs/design.md, "Data":
 /// the evaluation must not flatter itself).
 ///
 /// The cloth state after any frame can be saved and restored, so an interrupted generator

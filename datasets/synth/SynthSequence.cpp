@@ -62,6 +62,7 @@ SynthSpec SynthSpec::fromConfig(const Config& c) {
   s.fps = c.get<double>("synth.fps");
   s.turnaroundS = c.get<double>("synth.turnaround_s");
   s.aPoseDeg = c.get<double>("synth.a_pose_deg");
+  s.legAbductionDeg = c.get<double>("synth.leg_abduction_deg");
   s.performanceS = c.get<double>("synth.performance_s");
   s.blendS = c.get<double>("synth.blend_s");
   s.motion = c.get<std::string>("synth.motion");
@@ -73,6 +74,9 @@ SynthSpec SynthSpec::fromConfig(const Config& c) {
   if (!(s.clipStartS >= 0.0)) throw UsageError("config: synth.clip_start_s must be >= 0");
   if (!(s.aPoseDeg >= 0.0 && s.aPoseDeg <= 80.0)) {
     throw UsageError("config: synth.a_pose_deg must be in [0, 80]");
+  }
+  if (!(s.legAbductionDeg >= 0.0 && s.legAbductionDeg <= 30.0)) {
+    throw UsageError("config: synth.leg_abduction_deg must be in [0, 30]");
   }
   s.cloth.upper = garmentFrom(c, "synth.upper", true);
   s.cloth.lower = garmentFrom(c, "synth.lower", false);
@@ -169,6 +173,8 @@ SynthGenerator::SynthGenerator(const SynthSpec& spec, const BodyModel& pipelineB
   turn.durationSeconds = spec.turnaroundS;
   turn.fps = spec.fps;
   turn.aPoseDegrees = spec.aPoseDeg;
+  turn.legAbductionDegrees = spec.legAbductionDeg;
+  turn.restJoints = restJoints_;
   const PoseSequence turnaround = turnaroundMotion(turn);
   const int performanceFrames = static_cast<int>(std::lround(spec.performanceS * spec.fps));
   PoseSequence performance;
@@ -206,7 +212,7 @@ SynthGenerator::SynthGenerator(const SynthSpec& spec, const BodyModel& pipelineB
     performance.frames.resize(performanceFrames);
   }
   const int blend = static_cast<int>(std::lround(spec.blendS * spec.fps));
-  poses_ = blendSequences(turnaround, performance, blend);
+  poses_ = blendSequences(turnaround, performance, blend, &restJoints_);
   poses_.source = spec.motion;
   turnaroundFrames_ = static_cast<int>(turnaround.frames.size());
 

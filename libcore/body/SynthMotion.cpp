@@ -410,9 +410,28 @@ std::vector<double> rootYawPerFrame(const PoseSequence& sequence) {
   return out;
 }
 
+BodyPose standingAPose(double armDegrees, double legDegrees, const JointPositions& rest) {
+  if (!(legDegrees >= 0.0 && legDegrees <= 30.0))
+    throw std::invalid_argument("standingAPose: leg abduction must be in [0, 30] degrees");
+  BodyPose p = aPose(armDegrees);
+  if (legDegrees == 0.0) return p;
+  const double a = legDegrees * kDeg;
+  p.rotations[kLeftHip] = Eigen::Vector3d(0, 0, a);  // the left leg (+x side) outwards
+  p.rotations[kRightHip] = Eigen::Vector3d(0, 0, -a);
+  p.rotations[kLeftAnkle] = Eigen::Vector3d(0, 0, -a);  // foot back to its rest orientation
+  p.rotations[kRightAnkle] = Eigen::Vector3d(0, 0, a);
+  const JointPositions j = posedJoints(rest, p);
+  const double rise = std::min(j[kLeftAnkle].y() - rest[kLeftAnkle].y(),
+                               j[kRightAnkle].y() - rest[kRightAnkle].y());
+  p.translation = Eigen::Vector3d(0, -rise, 0);
+  return p;
+}
+
 PoseSequence turnaroundMotion(const TurnaroundOptions& o) {
   if (!(o.durationSeconds > 0) || !(o.fps > 0))
     throw std::invalid_argument("turnaroundMotion: duration and fps must be positive");
+  if (!(o.legAbductionDegrees >= 0.0 && o.legAbductionDegrees <= 30.0))
+    throw std::invalid_argument("turnaroundMotion: legAbductionDegrees must be in [0, 30]");
   if (!(o.easeFraction > 0 && o.easeFraction <= 0.5))
     throw std::invalid_argument("turnaroundMotion: easeFraction must be in (0, 0.5]");
   if (!std::isfinite(o.turnDegrees) || !std::isfinite(o.swayDegrees) || !(o.swayPeriodSeconds > 0))
@@ -430,7 +449,8 @@ PoseSequence turnaroundMotion(const TurnaroundOptions& o) {
     if (tau >= 1.0 - e) return 1.0 - ramp(1.0 - tau);
     return vmax * (0.5 * e + (tau - e));
   };
-  const BodyPose a = aPose(o.aPoseDegrees);
+  const BodyPose a = standingAPose(o.aPoseDegrees, o.legAbductionDegrees,
+                                   o.restJoints ? *o.restJoints : defaultBodyGeneratorJoints());
   PoseSequence seq;
   seq.fps = o.fps;
   seq.source = "synthetic:turnaround";
@@ -572,7 +592,8 @@ PoseSequence proceduralPerformance(const PerformanceOptions& o) {
   return seq;
 }
 
-PoseSequence blendSequences(const PoseSequence& a, const PoseSequence& b, int blendFrames) {
+PoseSequence blendSequences(const PoseSequence& a, const PoseSequence& b, int blendFrames,
+                            const JointPositions* rest) {
   if (a.frames.empty() || b.frames.empty())
     throw std::invalid_argument("blendSequences: empty sequence");
   if (blendFrames < 0) throw std::invalid_argument("blendSequences: negative blendFrames");
@@ -586,9 +607,20 @@ PoseSequence blendSequences(const PoseSequence& a, const PoseSequence& b, int bl
                                   : a.source + " + " + b.source;
   out.frames.reserve(a.frames.size() + blendFrames + b.frames.size());
   out.frames = a.frames;
-  for (int k = 1; k <= blendFrames; ++k)
-    out.frames.push_back(interpolate(a.frames.back(), b.frames.front(),
-                                     smoothstep(static_cast<double>(k) / (blendFrames + 1))));
+  // Height of the lower ankle above its rest height.
+  auto footLift = [&](const BodyPose& p) {
+    const JointPositions j = posedJoints(*rest, p);
+    return std::min(j[kLeftAnkle].y() - (*rest)[kLeftAnkle].y(),
+                    j[kRightAnkle].y() - (*rest)[kRightAnkle].y());
+  };
+  const double liftA = rest ? footLift(a.frames.back()) : 0.0;
+  const double liftB = rest ? footLift(b.frames.front()) : 0.0;
+  for (int k = 1; k <= blendFrames; ++k) {
+    const double s = smoothstep(static_cast<double>(k) / (blendFrames + 1));
+    BodyPose p = interpolate(a.frames.back(), b.frames.front(), s);
+    if (rest) p.translation.y() += (1.0 - s) * liftA + s * liftB - footLift(p);
+    out.frames.push_back(p);
+  }
   out.frames.insert(out.frames.end(), b.frames.begin(), b.frames.end());
   return out;
 }

@@ -36,6 +36,13 @@ struct TurnaroundOptions {
   double turnDegrees = 360.0;
   /// Arms lowered from the T-pose by this much (aPose() of BodyMesh.h).
   double aPoseDegrees = 45.0;
+  /// Legs spread sideways by this much at each hip (abduction), in [0, 30]: the paper's
+  /// subjects turn in an A-pose with open legs, which keeps the legs (and trouser legs)
+  /// apart in the fused surface; see standingAPose. 0 = the legs of aPose().
+  double legAbductionDegrees = 10.0;
+  /// Rest (T-pose) joints of the body the motion is for (the root drop that keeps the
+  /// spread feet on the floor is solved on them); unset = defaultBodyGeneratorJoints().
+  std::optional<JointPositions> restJoints;
   /// Fraction of the duration spent speeding up, and again slowing down, in (0, 0.5]:
   /// the yaw rate rises as a raised cosine from 0 to its peak, stays constant, and falls
   /// back to 0 (C2 yaw, zero angular velocity at both ends). 0.5 = one bell-shaped pulse.
@@ -48,13 +55,22 @@ struct TurnaroundOptions {
   double swayPeriodSeconds = 2.5;
 };
 
+/// @brief The stance of the turn-around: aPose(armDegrees) with both hips abducted by
+/// @p legDegrees (left leg about +z, right about -z: the feet move apart by about
+/// 2 L sin(legDegrees), L the leg length), each ankle rolled back by the same angle so that
+/// the feet keep their rest orientation (soles flat), and the root translation lowered
+/// (only vertically) so that the lower of the two ankles keeps its rest height on @p rest
+/// (the other, on a left-right asymmetric skeleton, is higher by the asymmetry). legDegrees
+/// = 0 gives aPose(armDegrees) exactly. Throws std::invalid_argument outside [0, 30].
+BodyPose standingAPose(double armDegrees, double legDegrees, const JointPositions& rest);
+
 /// @brief A 360-degree turn in place about the vertical in the A-pose: root translation
-/// constant (0: the A-pose is the rest stance, feet on the floor), root rotation a pure
+/// constant (that of standingAPose: the spread feet on the floor), root rotation a pure
 /// yaw following an ease-in/ease-out profile; first and last frames are exactly
-/// aPose(aPoseDegrees) (a full turn ends at yaw 0 mod 360; root rotations are stored
-/// wrapped to (-180, 180] degrees, rootYawPerFrame unwraps them). Throws
-/// std::invalid_argument for a non-positive duration or fps or an easeFraction outside
-/// (0, 0.5].
+/// standingAPose(aPoseDegrees, legAbductionDegrees, rest) (a full turn ends at yaw 0 mod
+/// 360; root rotations are stored wrapped to (-180, 180] degrees, rootYawPerFrame unwraps
+/// them). Throws std::invalid_argument for a non-positive duration or fps, an easeFraction
+/// outside (0, 0.5] or a leg abduction outside [0, 30] degrees.
 PoseSequence turnaroundMotion(const TurnaroundOptions& options = {});
 
 /// @brief The segments of the procedural performance (each starts and ends in the A-pose).
@@ -130,7 +146,14 @@ PoseSequence proceduralPerformance(const PerformanceOptions& options = {});
 /// @p b. blendFrames = 0 is plain concatenation. The fps must agree (within 1e-9); the
 /// result's source is "a.source + b.source". Throws std::invalid_argument if the rates
 /// differ, blendFrames < 0, or either sequence is empty.
-PoseSequence blendSequences(const PoseSequence& a, const PoseSequence& b, int blendFrames);
+///
+/// With @p restJoints (the skeleton the poses are for), each blended frame's root is also
+/// moved vertically so that the lower ankle's height above its rest height goes linearly
+/// (with the same weight) from its value in a's last frame to that in b's first: between
+/// two stances the feet neither sink into the floor nor float (interpolating joint angles
+/// and the root translation independently does not keep a foot's height).
+PoseSequence blendSequences(const PoseSequence& a, const PoseSequence& b, int blendFrames,
+                            const JointPositions* restJoints = nullptr);
 
 /// @brief Where alignClipStart puts a clip's first frame.
 struct ClipStart {

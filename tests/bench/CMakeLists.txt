@@ -10,5 +10,5 @@ foreach(src ${SIMULCAP_BENCH_SRC})
                         simulcap_cloth simulcap_mesh benchmark::benchmark TBB::tbb)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
   target_compile_definitions(${name} PRIVATE
-    SIMULCAP_CMU_DIR="${PROJECT_SOURCE_DIR}/../shared/data/cmu-mocap")
+    SIMULCAP_CMU_DIR="${PROJECT_SOURCE_DIR}/datasets/body/cmu")
 endforeach()

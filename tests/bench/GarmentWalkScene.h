@@ -16,10 +16,6 @@
 #include "cloth/Garment.h"
 #include "cloth/GarmentDressing.h"
 
-#ifndef SIMULCAP_CMU_DIR
-#define SIMULCAP_CMU_DIR "../shared/data/cmu-mocap"
-#endif
-
 namespace simulcap::bench {
 
 struct GarmentWalkScene {

@@ -13,6 +13,7 @@
 
 #include <cmath>
 
+#include "cloth/BodyCollision.h"
 #include "cloth/ClothKernels.h"
 #include "cloth/ClothShapes.h"
 #include "cloth/ClothSolver.h"
@@ -31,11 +32,10 @@ ClothParams hardParams() {
 
 /// The sheet in the vertical plane y = 0, top row at z = 1.4 m, pinned; it starts with a
 /// slight sway so the hinges are not all at rest.
-ClothSolver hangingSheet() {
+ClothSolver hangingSheet(const ClothParams& params = hardParams()) {
   const int n = 70;
   const float h = 0.02f;
   const TriMesh mesh = makeClothGrid(n, n, h, Vec3f(0, 0, 0), Vec3f::UnitX(), Vec3f::UnitZ());
-  const ClothParams params = hardParams();
   ClothSolver solver(ClothModel::fromMesh(mesh, params.arealDensity(), "sheet"), params);
   for (int i = 0; i <= n; ++i) solver.pin(n * (n + 1) + i);
   for (int v = 0; v < solver.vertexCount(); ++v) {
@@ -117,6 +117,62 @@ void BM_ClothKernel(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * items);
 }
 BENCHMARK(BM_ClothKernel)->ArgName("kernel")->DenseRange(0, 2)->Unit(benchmark::kMicrosecond);
+
+// The second integrator (XPBD, ClothXpbd.h) on the same hanging sheet: one 1/30 s frame
+// as one step of `substeps` substeps, one sweep each (the ground-truth generator uses 100
+// substeps x 2 sweeps at 1 cm). Args: threads, substeps per frame.
+void BM_XpbdFrame_Sheet5k(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
+                              static_cast<std::size_t>(state.range(0)));
+  ClothParams p = hardParams();
+  p.integrator = ClothIntegrator::kXpbd;
+  p.dt = 1.0f / 30.0f;
+  p.stepsPerFrame = 1;
+  p.xpbdSubsteps = static_cast<int>(state.range(1));
+  p.xpbdIterations = 1;
+  ClothSolver solver = hangingSheet(p);
+  solver.advanceFrame();  // warm up
+  for (auto _ : state) {
+    solver.advanceFrame();
+    benchmark::DoNotOptimize(solver.state().x.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["substeps_per_s"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * p.xpbdSubsteps, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_XpbdFrame_Sheet5k)
+    ->ArgNames({"threads", "substeps"})
+    ->ArgsProduct({{1, 2}, {10, 20, 40, 100}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// Body-cloth collision at the size of a body: a 1.4 m sheet (5,041 vertices at 2 cm)
+// dropped over a sphere of 10,080 triangles (r = 0.3 m), material middle, 100 steps per
+// frame with the collider's hooks (BodyCollision.h) on a static body. Args: threads.
+void BM_ClothFrame_Sheet5kOnSphere10k(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
+                              static_cast<std::size_t>(state.range(0)));
+  const TriMesh sphere = makeUvSphere(Vec3f::Zero(), 0.3f, 72, 70);
+  const ClothParams p;
+  ClothSolver solver(ClothModel::fromMesh(makeClothGrid(70, 70, 0.02f, Vec3f(-0.7f, -0.7f, 0.31f)),
+                                          p.arealDensity()),
+                     p);
+  BodyCollider body(sphere.faces, sphere.vertices);
+  solver.advanceFrame(body);  // warm up: the first contacts
+  for (auto _ : state) {
+    solver.advanceFrame(body);
+    benchmark::DoNotOptimize(solver.state().x.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["contacts"] = body.contactCount();
+  state.counters["body_faces"] = sphere.faces.size();
+}
+BENCHMARK(BM_ClothFrame_Sheet5kOnSphere10k)
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

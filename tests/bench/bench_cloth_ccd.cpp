@@ -32,10 +32,6 @@
 #include "cloth/Garment.h"
 #include "cloth/GarmentDressing.h"
 
-#ifndef SIMULCAP_CMU_DIR
-#define SIMULCAP_CMU_DIR "../shared/data/cmu-mocap"
-#endif
-
 namespace {
 
 using namespace simulcap;

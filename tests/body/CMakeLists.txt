@@ -6,7 +6,7 @@ foreach(src ${SIMULCAP_BODY_TESTS})
   simulcap_test(${name} SOURCES ${src}
                 DEPS simulcap_body simulcap_io simulcap_render simulcap_stage)
   target_compile_definitions(${name} PRIVATE
-    SIMULCAP_CMU_DIR="${PROJECT_SOURCE_DIR}/../shared/data/cmu-mocap")
+    SIMULCAP_CMU_DIR="${PROJECT_SOURCE_DIR}/datasets/body/cmu")
 endforeach()
 
 # The Ceres adapter of the pose prior is header-only; its test links Ceres.

@@ -89,15 +89,18 @@ TEST(Turnaround, Covers360DegreesMonotonicallyInPlace) {
   EXPECT_LT(yaw[yaw.size() - 1] - yaw[yaw.size() - 2], 0.01 * maxStep);
   EXPECT_LT(maxStep, 4.0 * kDeg);
   EXPECT_GT(maxStep, 2.4 * kDeg);
-  // Root fixed, rotation a pure yaw; the A-pose at both ends; the sway tiny but present.
-  const BodyPose a = aPose(45.0);
+  // Root fixed, rotation a pure yaw; the A-pose with the legs apart at both ends; the sway
+  // tiny but present.
+  const BodyPose a = standingAPose(45.0, 10.0, defaultBodyGeneratorJoints());
+  EXPECT_LT(a.translation.y(), -0.005);  // spread legs: the pelvis lower than in the T-pose
   double sway = 0;
   for (const BodyPose& p : s.frames) {
-    EXPECT_EQ(p.translation, Eigen::Vector3d::Zero());
+    EXPECT_EQ(p.translation, a.translation);
     EXPECT_EQ(p.rotations[kPelvis].x(), 0.0);
     EXPECT_EQ(p.rotations[kPelvis].z(), 0.0);
     EXPECT_LE(std::abs(p.rotations[kPelvis].y()), kPi + 1e-12);  // stored wrapped
-    for (int k : {kLeftShoulder, kRightShoulder, kLeftHip, kLeftKnee, kRightAnkle})
+    for (int k : {kLeftShoulder, kRightShoulder, kLeftHip, kRightHip, kLeftKnee, kLeftAnkle,
+                  kRightAnkle})
       EXPECT_EQ(p.rotations[k], a.rotations[k]);
     for (int k : {kSpine1, kSpine2, kSpine3}) sway = std::max(sway, p.rotations[k].norm());
   }
@@ -105,6 +108,54 @@ TEST(Turnaround, Covers360DegreesMonotonicallyInPlace) {
   EXPECT_LT(sway, 1.0 * kDeg);
   EXPECT_TRUE(samePose(s.frames.front(), a, 0.0));
   EXPECT_TRUE(samePose(s.frames.back(), a, 0.0));
+}
+
+TEST(Turnaround, StandsWithTheLegsApartAndTheSolesFlatOnTheFloor) {
+  // On the mean default body and on two other shapes (the ground truth's rest joints).
+  for (double height : {0.0, -1.0, 1.5}) {
+    Eigen::VectorXd beta = Eigen::VectorXd::Zero(10);
+    beta[0] = height, beta[7] = -0.5 * height;  // height, leg length
+    const JointPositions rest = defaultBodyGeneratorJoints(beta);
+    const double leg = (rest[kLeftAnkle] - rest[kLeftHip]).norm();
+    for (double deg : {5.0, 9.0, 15.0}) {
+      const BodyPose p = standingAPose(45.0, deg, rest);
+      const JointTransforms g = forwardKinematics(rest, p);
+      // The lower ankle keeps its rest height (a symmetric skeleton: both do).
+      const double lowL = g[kLeftAnkle].translation().y() - rest[kLeftAnkle].y();
+      const double lowR = g[kRightAnkle].translation().y() - rest[kRightAnkle].y();
+      EXPECT_NEAR(std::min(lowL, lowR), 0.0, 1e-12) << deg;
+      EXPECT_NEAR(std::max(lowL, lowR), 0.0, 1e-3) << deg;
+      // The ankles moved apart by 2 L sin(deg) (straight legs), the feet kept their rest
+      // orientation and the root only dropped.
+      const double apart = g[kLeftAnkle].translation().x() - g[kRightAnkle].translation().x();
+      const double restApart = rest[kLeftAnkle].x() - rest[kRightAnkle].x();
+      EXPECT_NEAR(apart - restApart, 2.0 * leg * std::sin(deg * kDeg), 0.01 * leg) << deg;
+      for (int k : {kLeftAnkle, kRightAnkle, kLeftFoot, kRightFoot})
+        EXPECT_TRUE(g[k].linear().isApprox(Eigen::Matrix3d::Identity(), 1e-12)) << deg;
+      EXPECT_EQ(p.translation.x(), 0.0);
+      EXPECT_EQ(p.translation.z(), 0.0);
+      // The drop is the left ankle's rise under the abduction (rotation about +z).
+      const Eigen::Vector3d v = rest[kLeftAnkle] - rest[kLeftHip];
+      const double rise = v.x() * std::sin(deg * kDeg) + v.y() * (std::cos(deg * kDeg) - 1.0);
+      EXPECT_NEAR(-p.translation.y(), rise, 1e-3) << deg;
+      EXPECT_GT(rise, 0.5 * leg * (1 - std::cos(deg * kDeg))) << deg;
+    }
+    EXPECT_TRUE(samePose(standingAPose(45.0, 0.0, rest), aPose(45.0), 0.0));
+  }
+  EXPECT_THROW(standingAPose(45.0, -1.0, defaultBodyGeneratorJoints()), std::invalid_argument);
+  EXPECT_THROW(standingAPose(45.0, 31.0, defaultBodyGeneratorJoints()), std::invalid_argument);
+  // The turn-around uses it on the rest joints it is given.
+  TurnaroundOptions o;
+  o.legAbductionDegrees = 12.0;
+  Eigen::VectorXd beta = Eigen::VectorXd::Zero(10);
+  beta[0] = 1.0;
+  o.restJoints = defaultBodyGeneratorJoints(beta);
+  const PoseSequence s = turnaroundMotion(o);
+  EXPECT_TRUE(samePose(s.frames.front(), standingAPose(45.0, 12.0, *o.restJoints), 0.0));
+  o.legAbductionDegrees = 0.0;
+  EXPECT_TRUE(samePose(turnaroundMotion(o).frames.back(), aPose(45.0), 0.0));
+  o.legAbductionDegrees = 40.0;
+  EXPECT_THROW(turnaroundMotion(o), std::invalid_argument);
 }
 
 TEST(Turnaround, OptionsDurationDirectionAndChecks) {
@@ -360,6 +411,36 @@ TEST(BlendSequences, NoJumpAtTheJunction) {
   other.fps = 25;
   EXPECT_THROW(blendSequences(turn, other, 3), std::invalid_argument);
   EXPECT_THROW(blendSequences(turn, perf, -1), std::invalid_argument);
+}
+
+TEST(BlendSequences, KeepsTheFeetOnTheFloorBetweenTwoStances) {
+  // The turn-around's open stance (legs 10 degrees apart, pelvis lowered) into the
+  // performance's plain A-pose: with the rest joints the lower ankle stays at its rest
+  // height in every blended frame; interpolated naively, the feet sink by millimetres.
+  const JointPositions rest = defaultBodyGeneratorJoints();
+  TurnaroundOptions to;
+  to.legAbductionDegrees = 10.0;
+  const PoseSequence turn = turnaroundMotion(to);
+  const PoseSequence perf = proceduralPerformance();
+  auto lift = [&](const BodyPose& p) {
+    const JointPositions j = posedJoints(rest, p);
+    return std::min(j[kLeftAnkle].y() - rest[kLeftAnkle].y(),
+                    j[kRightAnkle].y() - rest[kRightAnkle].y());
+  };
+  const int na = static_cast<int>(turn.frames.size()), blend = 15;
+  const PoseSequence kept = blendSequences(turn, perf, blend, &rest);
+  const PoseSequence naive = blendSequences(turn, perf, blend);
+  double worstKept = 0, worstNaive = 0;
+  for (int i = na - 1; i <= na + blend; ++i) {
+    worstKept = std::max(worstKept, std::abs(lift(kept.frames[i])));
+    worstNaive = std::max(worstNaive, std::abs(lift(naive.frames[i])));
+    // Only the height changed.
+    EXPECT_EQ(kept.frames[i].translation.x(), naive.frames[i].translation.x());
+    EXPECT_EQ(kept.frames[i].rotations[kLeftHip], naive.frames[i].rotations[kLeftHip]);
+  }
+  EXPECT_LT(worstKept, 1e-9);
+  EXPECT_GT(worstNaive, 1e-3);
+  EXPECT_LT(smoothness(kept, na - 1, na + blend).maxTranslationStep, 0.01);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -13,7 +13,6 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -201,7 +200,10 @@ TEST(BodyCollision, FastRisingCapsuleLiftsTheCloth) {
   EXPECT_EQ(inside, 0);
   // The middle of the sheet rode up with the capsule (it cannot fall through it).
   EXPECT_GT(s.position(12 * 25 + 12).z(), z0 + rise - 0.01f);
-  EXPECT_GT(body.researchesLastFrame(), -1);
+  // 10 cm per frame, five times the search radius, yet no vertex had to search again: a
+  // rigid translation costs nothing, the search runs in the frame translating with the
+  // body's mean displacement (BodyCollision.cpp).
+  EXPECT_EQ(body.researchesLastFrame(), 0);
 }
 
 TEST(BodyCollision, ResultsAreIdenticalForOneAndTwoThreads) {
@@ -225,39 +227,36 @@ TEST(BodyCollision, ResultsAreIdenticalForOneAndTwoThreads) {
   }
 }
 
-/// Times the collider's hook calls.
-struct TimedBody {
-  BodyCollider& b;
-  double seconds = 0.0;
-  void beginFrame(ClothSolver& s) {
-    const auto t0 = std::chrono::steady_clock::now();
-    b.beginFrame(s);
-    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  }
-  void beforeStep(ClothSolver&, int) {}
-  void afterStep(ClothSolver& s, int i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    b.afterStep(s, i);
-    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  }
-  void endFrame(ClothSolver&) {}
-};
-
-TEST(BodyCollision, CostPerFrameOfALargeCase) {
-  // Cloth of 71 x 71 = 5041 vertices on a sphere of 10,080 triangles (diagnostic figure).
-  const TriMesh sphere = makeUvSphere(Vec3f::Zero(), 0.3f, 72, 70);
+TEST(BodyCollision, LargeSheetOnAFineSphereStaysOutside) {
+  // Cloth of 71 x 71 = 5041 vertices dropped over a sphere of 10,080 triangles (the size
+  // of a body; its cost per frame is BM_ClothFrame_Sheet5kOnSphere10k in bench_cloth):
+  // after 10 frames no vertex is inside, the sheet lies on the cap, its centre at the
+  // collision thickness.
+  const float r = 0.3f;
+  const TriMesh sphere = makeUvSphere(Vec3f::Zero(), r, 72, 70);
   const ClothParams p = materialParams("middle");
   ClothSolver s(ClothModel::fromMesh(makeClothGrid(70, 70, 0.02f, Vec3f(-0.7f, -0.7f, 0.31f)),
                                      p.arealDensity()),
                 p);
   BodyCollider body(sphere.faces, sphere.vertices);
-  TimedBody timed{body};
-  for (int frame = 0; frame < 10; ++frame) s.advanceFrame(timed);
-  std::printf("body collision: %zu faces, %d cloth vertices: %.2f ms per frame\n",
-              sphere.faces.size(), s.vertexCount(), 1e3 * timed.seconds / 10);
-  EXPECT_GT(body.contactCount(), 0);
+  for (int frame = 0; frame < 10; ++frame) s.advanceFrame(body);
+  EXPECT_GT(body.contactCount(), 100);
+  int inside = 0, onCap = 0;
+  for (int i = 0; i < s.vertexCount(); ++i) {
+    const Vec3f x = s.position(i);
+    ASSERT_TRUE(x.allFinite()) << i;
+    const float d = x.norm() - r;  // a UV sphere's faces lie at most 0.3 mm inside r
+    inside += d < -0.001f ? 1 : 0;
+    if (std::hypot(x.x(), x.y()) < 0.1f) {
+      ++onCap;  // draped over the top (folds starting: up to about 2x the thickness)
+      EXPECT_GT(d, 0.5f * body.params().thickness) << i;
+      EXPECT_LT(d, 3.0f * body.params().thickness) << i;
+    }
+  }
+  EXPECT_EQ(inside, 0);
+  EXPECT_GT(onCap, 50);
+  EXPECT_NEAR(s.position(35 * 71 + 35).z(), r + body.params().thickness, 0.003f);
 }
-
 
 TEST(ClothCcd, CubicRootsInTheUnitIntervalInOrder) {
   // (t - 0.2)(t - 0.5)(t - 0.9) = t^3 - 1.6 t^2 + 0.73 t - 0.09

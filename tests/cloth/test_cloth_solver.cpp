@@ -432,19 +432,44 @@ TEST(ClothSolver, ExternalForceGravityAndVelocitySnapshots) {
     EXPECT_THROW(s.setGravityDirection(Vec3f::Zero()), std::invalid_argument);
   }
   {
-    // Depth fitting: simulate, save v, fit with F_m, restore: no extra velocity remains.
+    // Depth fitting (Sec. 4.2.2): simulate, save v, fit with F_m, restore: the fitted
+    // positions stay, the fitting leaves no extra velocity, and the next frame runs as if
+    // the fit had only moved the cloth. Checked against copies of the state taken here,
+    // not against the snapshot itself.
     const ClothParams q = paperParams();
-    ClothSolver s(ClothModel::fromMesh(makeClothGrid(6, 6, 0.02f), q.arealDensity()), q);
+    const TriMesh grid = makeClothGrid(6, 6, 0.02f);
+    ClothSolver s(ClothModel::fromMesh(grid, q.arealDensity()), q);
     s.pin(0);
     s.advanceFrame();
-    const VelocitySnapshot saved = s.saveVelocities();
+    const std::vector<Vec4f> vBefore = s.state().v;
     const std::vector<Vec3f> before = s.positions();
+    const VelocitySnapshot saved = s.saveVelocities();
     for (int i = 0; i < s.vertexCount(); ++i) s.setExternalForce(i, Vec3f(0, 0, 0.02f));
     s.advanceFrame();
     s.clearExternalForces();
-    EXPECT_GT((s.positions()[30] - before[30]).norm(), 1e-3f);
+    const std::vector<Vec3f> fitted = s.positions();
+    EXPECT_GT((fitted[30] - before[30]).norm(), 1e-3f);
+    // The fitting did accelerate the cloth (restoring has something to undo) ...
+    double vChange = 0;
+    for (int i = 0; i < s.vertexCount(); ++i)
+      vChange = std::max(vChange, double((s.state().v[i] - vBefore[i]).norm()));
+    EXPECT_GT(vChange, 0.01);
     s.restoreVelocities(saved);
-    EXPECT_EQ(std::memcmp(s.state().v.data(), saved.v.data(), saved.v.size() * sizeof(Vec4f)), 0);
+    // ... and afterwards every velocity is the one before the fit, every position the fit's.
+    for (int i = 0; i < s.vertexCount(); ++i) {
+      EXPECT_EQ(s.velocity(i), toVec3(vBefore[i])) << i;
+      EXPECT_EQ(s.position(i), fitted[i]) << i;
+    }
+    // The next frame equals a solver started at the fitted positions with the old velocities.
+    ClothSolver t(ClothModel::fromMesh(grid, q.arealDensity()), q);
+    t.pin(0);
+    for (int i = 0; i < t.vertexCount(); ++i) {
+      t.setPosition(i, fitted[i]);
+      t.setVelocity(i, toVec3(vBefore[i]));
+    }
+    s.advanceFrame();
+    t.advanceFrame();
+    for (int i = 0; i < s.vertexCount(); ++i) EXPECT_EQ(s.position(i), t.position(i)) << i;
   }
 }
 

@@ -5,8 +5,8 @@
 // period and decay are known exactly), the hanging sheet's stretch, a folded strip's
 // return to its signed rest angle, the damping readings, pins and kinematic targets,
 // position-projecting hooks, stability of the hard material at the paper's dt and at
-// whole-frame steps, thread-count independence and NaN detection. Also prints the cost
-// per 1/30 s frame of a 5041-vertex sheet.
+// whole-frame steps, thread-count independence and NaN detection. Its cost per frame is
+// measured by tests/bench/bench_cloth.cpp (BM_XpbdFrame_Sheet5k).
 
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
@@ -832,40 +832,6 @@ TEST(ClothXpbd, ConfigSelectsXpbdWithItsSubstepsAndIterations) {
   Config implicit = c;
   implicit.set("cloth.integrator=implicit_euler");
   EXPECT_THROW(ClothParams::fromConfig(implicit), UsageError);
-}
-
-// --- Cost (printed, not asserted) ---------------------------------------------------------
-
-TEST(ClothXpbd, CostPerFrameOfThe5041VertexSheet) {
-  // The benchmark sheet (1.4 m, 70 x 70 squares at 2 cm: 14,840 stretch constraints, of
-  // which 14,560 ride with the hinges on their edges, and 14,560 hinges), hard material,
-  // top row pinned, one 1/30 s frame = one step of n substeps, one sweep each. Printed, not
-  // asserted: the fastest of 5 frames after a first untimed one (the machine is shared).
-  const int n = 70;
-  for (int threads : {1, 2}) {
-    tbb::task_arena arena(threads);
-    arena.execute([&] {
-      for (int substeps : {10, 20, 40, 100}) {
-        const ClothParams p = frameStepParams("hard", substeps);
-        XpbdSim s(ClothModel::fromMesh(makeClothGrid(n, n, 0.02f), p.arealDensity()), p);
-        for (int i = 0; i <= n; ++i) s.pin(i);
-        ASSERT_TRUE(s.frame());
-        double best = 1e300;
-        for (int f = 0; f < 5; ++f) {
-          const auto t0 = std::chrono::steady_clock::now();
-          ASSERT_TRUE(s.frame());
-          best = std::min(
-              best, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-                        .count());
-        }
-        std::printf(
-            "[ xpbd     ] %d vertices, %d thread(s), %3d substeps/frame: %6.2f ms/frame "
-            "(%.0f us/substep; colours: %d boundary-spring, %d hinge)\n",
-            s.size(), threads, substeps, best, 1000.0 * best / substeps,
-            s.stepper.springColouring().colourCount(), s.stepper.hingeColouring().colourCount());
-      }
-    });
-  }
 }
 
 }  // namespace
