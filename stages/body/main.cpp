@@ -1,16 +1,18 @@
 // simulcap-body: the body model's command line. Export a body at a shape and pose to PLY
 // and to an animatable skinned glTF, write the default body, convert a BVH clip into a
-// pose sequence, fit the pose prior to motion capture.
+// pose sequence, fit the pose prior to motion capture, draw the gallery of a body.
 
 #include <sstream>
 
 #include "base/Error.h"
 #include "base/Log.h"
+#include "body/BodyGallery.h"
 #include "body/BodyMesh.h"
 #include "body/BodyModelIO.h"
 #include "body/DefaultBody.h"
 #include "body/PosePrior.h"
 #include "body/Retarget.h"
+#include "cloth/GarmentPreview.h"
 #include "io/GlbIO.h"
 #include "io/PlyIO.h"
 #include "io/PngIO.h"
@@ -329,11 +331,44 @@ StageCommand fitPriorCommand() {
           }};
 }
 
+StageCommand galleryCommand() {
+  CommandSpec spec;
+  spec.name = "gallery";
+  spec.summary = "pictures of a body: poses, parts, every shape coefficient, weights, close-ups";
+  spec.description =
+      "Writes one PNG (four views) per picture of libcore/body/BodyGallery.h: mean_tpose, "
+      "mean_parts, mean_apose, mean_walk, <coefficient>_plus2 and _minus2 for every shape "
+      "coefficient (A-pose), weights_<joint> for ten joints (red = weight 0.25 or more), "
+      "closeup_<place> for nine close-ups, and garments.png (the garment types on the "
+      "body's rest pose).";
+  addBodyOption(spec);
+  return {spec, [](StageContext& ctx) {
+            std::vector<std::pair<std::string, fs::path>> inputs;
+            if (ctx.args().given("body")) inputs.emplace_back("body", ctx.args().value("body"));
+            const BodyModel model = loadBody(ctx);
+            StageOutput& out = ctx.openOutput(inputs);
+            const std::vector<std::string> names = bodyGalleryNames(model);
+            int done = 0;
+            {
+              auto step = ctx.step("body");
+              bodyGallery(model, [&](const std::string& name, const cv::Mat& image) {
+                out.write(name + ".png", [&](const fs::path& tmp) { writePng(tmp, image); });
+                logInfo("picture " + std::to_string(++done) + " of " +
+                        std::to_string(names.size() + 1) + ": " + name + ".png");
+              });
+            }
+            auto step = ctx.step("garments");
+            const cv::Mat garments = garmentSetsPicture(model);
+            out.write("garments.png", [&](const fs::path& tmp) { writePng(tmp, garments); });
+          }};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   return runStageCommands(argc, argv, "body",
-                          "the body model: export, default body, BVH retargeting, pose prior",
+                          "the body model: export, default body, BVH retargeting, pose prior, "
+                          "gallery",
                           {makeDefaultCommand(), exportCommand(), convertBvhCommand(),
-                           fitPriorCommand()});
+                           fitPriorCommand(), galleryCommand()});
 }

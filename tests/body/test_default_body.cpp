@@ -54,25 +54,6 @@ JointPositions regress(const BodyModel& m, const std::vector<Vec3f>& v) {
   return j;
 }
 
-/// @brief A minimal LBS (the tests do not depend on Skinning.h).
-std::vector<Vec3f> posed(const BodyModel& m, const std::vector<Vec3f>& v, const BodyPose& pose) {
-  const JointPositions rest = regress(m, v);
-  const JointTransforms g = forwardKinematics(rest, pose);
-  std::array<Eigen::Isometry3d, kJointCount> a;
-  for (int k = 0; k < kJointCount; ++k) {
-    a[k] = g[k] * Eigen::Translation3d(-rest[k]);
-  }
-  std::vector<Vec3f> out(v.size());
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    Eigen::Vector3d p = Eigen::Vector3d::Zero();
-    for (int s = 0; s < kMaxInfluences; ++s) {
-      p += double(m.skinWeights[i][s]) * (a[m.skinJoints[i][s]] * v[i].cast<double>());
-    }
-    out[i] = p.cast<float>();
-  }
-  return out;
-}
-
 /// @brief Body frame (y up, facing +z) to the preview's camera frame (y down, looking
 /// along +z at the body's front).
 TriMesh previewMesh(const BodyModel& m, const std::vector<Vec3f>& v, bool colourParts) {
@@ -96,55 +77,6 @@ TriMesh previewMesh(const BodyModel& m, const std::vector<Vec3f>& v, bool colour
     }
   }
   return mesh;
-}
-
-/// @brief Each view of a preview sheet cropped to the content of all views (plus a
-/// margin), side by side.
-cv::Mat cropToContent(const cv::Mat& sheet, int views) {
-  const int w = sheet.cols / views;
-  int x0 = w, y0 = sheet.rows, x1 = -1, y1 = -1;
-  for (int y = 0; y < sheet.rows; ++y) {
-    for (int x = 0; x < sheet.cols; ++x) {
-      if (sheet.at<cv::Vec3b>(y, x) != cv::Vec3b(40, 40, 40)) {
-        const int u = x % w;
-        x0 = std::min(x0, u), x1 = std::max(x1, u), y0 = std::min(y0, y), y1 = std::max(y1, y);
-      }
-    }
-  }
-  if (x1 < 0) return sheet;
-  const int m = 6;
-  x0 = std::max(0, x0 - m), y0 = std::max(0, y0 - m);
-  x1 = std::min(w - 1, x1 + m), y1 = std::min(sheet.rows - 1, y1 + m);
-  std::vector<cv::Mat> tiles;
-  for (int v = 0; v < views; ++v) {
-    tiles.push_back(sheet(cv::Rect(v * w + x0, y0, x1 - x0 + 1, y1 - y0 + 1)));
-  }
-  cv::Mat out;
-  cv::hconcat(tiles, out);
-  return out;
-}
-
-BodyPose aPose() {
-  BodyPose p;
-  p.rotations[kLeftShoulder] = Eigen::Vector3d(0, 0, -0.9);
-  p.rotations[kRightShoulder] = Eigen::Vector3d(0, 0, 0.9);
-  return p;
-}
-
-BodyPose walkPose() {
-  BodyPose p;
-  p.rotations[kLeftHip] = Eigen::Vector3d(-0.45, 0, 0);
-  p.rotations[kLeftKnee] = Eigen::Vector3d(0.25, 0, 0);
-  p.rotations[kRightHip] = Eigen::Vector3d(0.3, 0, 0);
-  p.rotations[kRightKnee] = Eigen::Vector3d(0.7, 0, 0);
-  p.rotations[kRightAnkle] = Eigen::Vector3d(-0.2, 0, 0);
-  p.rotations[kLeftShoulder] = Eigen::Vector3d(0.35, 0, -1.2);
-  p.rotations[kRightShoulder] = Eigen::Vector3d(-0.35, 0, 1.2);
-  p.rotations[kLeftElbow] = Eigen::Vector3d(0, 0.6, 0);
-  p.rotations[kRightElbow] = Eigen::Vector3d(0, -0.3, 0);
-  p.rotations[kSpine2] = Eigen::Vector3d(0, 0.15, 0);
-  p.rotations[kNeck] = Eigen::Vector3d(0.1, -0.2, 0);
-  return p;
 }
 
 /// @brief Indices of the vertices with a body part in @p parts.
@@ -635,109 +567,6 @@ TEST(DefaultBody, FrontSilhouetteShowsTheGapBetweenTheLegs) {
   const double gap = double(bottom - centreBottom) / (bottom - top);
   EXPECT_GT(gap, 0.38);
   EXPECT_LT(gap, 0.52);
-}
-
-TEST(DefaultBody, WritesTurntables) {
-  const BodyModel& m = body();
-  test::TempDir tmp;
-  const char* env = std::getenv("SIMULCAP_BODY_TURNTABLE_DIR");
-  const std::filesystem::path dir = env ? std::filesystem::path(env) : tmp.path();
-  std::filesystem::create_directories(dir);
-  MeshPreviewOptions opt;
-  opt.views = 4;
-  opt.width = 480;
-  opt.height = 480;
-  struct Case {
-    std::string name;
-    int param;
-    float value;
-    BodyPose pose;
-    bool parts;
-  };
-  std::vector<Case> cases = {{"mean_tpose", -1, 0, BodyPose(), false},
-                             {"mean_parts", -1, 0, BodyPose(), true},
-                             {"mean_apose", -1, 0, aPose(), false},
-                             {"mean_walk", -1, 0, walkPose(), false}};
-  const char* names[] = {"height", "weight",     "shoulder_width", "hip_width",    "chest",
-                         "waist",  "arm_length", "leg_length",     "torso_length", "head_size"};
-  for (int c = 0; c < m.shapeCount(); ++c) {
-    cases.push_back({std::string(names[c]) + "_plus2", c, 2.0f, aPose(), false});
-    cases.push_back({std::string(names[c]) + "_minus2", c, -2.0f, aPose(), false});
-  }
-  for (const Case& c : cases) {
-    const std::vector<Vec3f> v = posed(m, shaped(m, coefficients(c.param, c.value)), c.pose);
-    const TriMesh mesh = previewMesh(m, v, c.parts);
-    const cv::Mat img = cropToContent(renderMeshPreview({&mesh}, opt), opt.views);
-    writePng(dir / (c.name + ".png"), img);
-    EXPECT_TRUE(std::filesystem::exists(dir / (c.name + ".png")));
-  }
-  // Skin weights of a few joints (red = 0.25 and more, blue = 0).
-  for (const char* jn : {"pelvis", "spine1", "spine2", "spine3", "left_collar", "left_shoulder",
-                         "left_hip", "neck", "left_knee", "left_elbow"}) {
-    const int jj = jointIndex(jn);
-    TriMesh mesh = previewMesh(m, shaped(m, coefficients(-1, 0)), false);
-    for (int i = 0; i < m.vertexCount(); ++i) {
-      float w = 0.0f;
-      for (int s = 0; s < kMaxInfluences; ++s)
-        w += m.skinJoints[i][s] == jj ? m.skinWeights[i][s] : 0.0f;
-      w = std::min(1.0f, 4.0f * w);  // small weights show
-      mesh.colors.emplace_back(static_cast<std::uint8_t>(40 + 215 * w), 60,
-                               static_cast<std::uint8_t>(255 - 215 * w));
-    }
-    writePng(dir / (std::string("weights_") + jn + ".png"),
-             cropToContent(renderMeshPreview({&mesh}, opt), opt.views));
-  }
-  // Close-ups of the parts that are hard to get right (faces inside a box, body frame).
-  struct Crop {
-    std::string name;
-    Eigen::AlignedBox3f box;
-    BodyPose pose = BodyPose();
-    bool parts = true;
-  };
-  const std::vector<Crop> crops = {
-      {"closeup_head", {Eigen::Vector3f(-0.2f, 1.35f, -0.2f), Eigen::Vector3f(0.2f, 1.8f, 0.2f)}},
-      {"closeup_hand", {Eigen::Vector3f(0.55f, 1.2f, -0.2f), Eigen::Vector3f(1.0f, 1.6f, 0.2f)}},
-      {"closeup_crotch",
-       {Eigen::Vector3f(-0.25f, 0.55f, -0.3f), Eigen::Vector3f(0.25f, 1.1f, 0.3f)}},
-      {"closeup_shoulder",
-       {Eigen::Vector3f(-0.05f, 1.15f, -0.3f), Eigen::Vector3f(0.4f, 1.6f, 0.3f)}},
-      {"closeup_feet", {Eigen::Vector3f(-0.3f, -0.1f, -0.3f), Eigen::Vector3f(0.3f, 0.3f, 0.3f)}},
-      {"closeup_apose_front",
-       {Eigen::Vector3f(-0.3f, 1.1f, -0.3f), Eigen::Vector3f(0.3f, 1.5f, 0.3f)},
-       aPose(),
-       false},
-      {"closeup_tpose_chest",
-       {Eigen::Vector3f(-0.5f, 1.0f, -0.3f), Eigen::Vector3f(0.5f, 1.6f, 0.3f)},
-       BodyPose(),
-       false},
-      {"closeup_apose_chest",
-       {Eigen::Vector3f(-0.5f, 1.0f, -0.3f), Eigen::Vector3f(0.5f, 1.6f, 0.3f)},
-       aPose(),
-       false},
-      {"closeup_walk_hips",
-       {Eigen::Vector3f(-0.4f, 0.5f, -0.4f), Eigen::Vector3f(0.4f, 1.3f, 0.4f)},
-       walkPose()}};
-  opt.width = 480;
-  opt.height = 480;
-  for (const Crop& c : crops) {
-    const std::vector<Vec3f> v = posed(m, shaped(m, coefficients(-1, 0)), c.pose);
-    BodyModel sub = m;
-    sub.faces.clear();
-    for (const Vec3i& f : m.faces) {
-      if (c.box.contains(v[f[0]]) && c.box.contains(v[f[1]]) && c.box.contains(v[f[2]])) {
-        sub.faces.push_back(f);
-      }
-    }
-    TriMesh mesh = previewMesh(sub, v, c.parts);
-    // Drop unreferenced vertices from the bounds by collapsing them onto a used one.
-    std::vector<char> used(v.size(), 0);
-    for (const Vec3i& f : sub.faces) used[f[0]] = used[f[1]] = used[f[2]] = 1;
-    const Vec3f anchor = mesh.vertices[sub.faces.front()[0]];
-    for (std::size_t i = 0; i < v.size(); ++i) {
-      if (!used[i]) mesh.vertices[i] = anchor;
-    }
-    writePng(dir / (c.name + ".png"), cropToContent(renderMeshPreview({&mesh}, opt), opt.views));
-  }
 }
 
 }  // namespace

@@ -187,31 +187,5 @@ TEST(Garment, DeterministicAndRejectsBadInput) {
   EXPECT_THROW(makeGarment(body(), {}, GarmentType::kSkirt, bad), std::invalid_argument);
 }
 
-TEST(Garment, Picture) {
-  TriMesh b = restBody({});
-  std::vector<TriMesh> rows;
-  for (auto pair : {std::pair{GarmentType::kTShirt, GarmentType::kTrousers},
-                    std::pair{GarmentType::kLongSleeve, GarmentType::kSkirt},
-                    std::pair{GarmentType::kLongSleeve, GarmentType::kShorts}}) {
-    TriMesh m = b;
-    m.colors.assign(m.vertexCount(), Rgb8(200, 170, 150));
-    const Rgb8 col[2] = {Rgb8(60, 110, 200), Rgb8(70, 160, 80)};
-    int k = 0;
-    for (GarmentType t : {pair.first, pair.second}) {
-      const TriMesh g = makeGarment(body(), {}, t);
-      const int base = int(m.vertexCount());
-      for (const Vec3f& v : g.vertices) m.vertices.push_back(v), m.colors.push_back(col[k]);
-      for (const Vec3i& f : g.faces) m.faces.push_back(f + Vec3i::Constant(base));
-      ++k;
-    }
-    computeVertexNormals(m);
-    rows.push_back(m);
-  }
-  const std::filesystem::path dir = std::filesystem::path(SIMULCAP_SOURCE_DIR) / "runs/garments";
-  std::filesystem::create_directories(dir);
-  writePng(dir / "garments.png", bodyTurntable(rows, 4));
-  EXPECT_TRUE(std::filesystem::exists(dir / "garments.png"));
-}
-
 }  // namespace
 }  // namespace simulcap

@@ -2,6 +2,7 @@
 
 #include <cstring>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "CliTest.h"
 #include "io/GlbIO.h"
@@ -17,7 +18,7 @@ const std::string kCmu = SIMULCAP_CMU_DIR;
 TEST_F(BodyCli, ListsCommandsAndRejectsUnknownOnes) {
   const RunResult help = run("body", {"--help"});
   EXPECT_EQ(help.code, 0);
-  for (const char* c : {"make-default", "export", "convert-bvh", "fit-prior"}) {
+  for (const char* c : {"make-default", "export", "convert-bvh", "fit-prior", "gallery"}) {
     EXPECT_NE(help.out.find(c), std::string::npos) << c;
   }
   const RunResult exportHelp = run("body", {"export", "--help"});
@@ -43,6 +44,49 @@ TEST_F(BodyCli, ExportsARetargetedClipAsPlyAndAnimatedGlb) {
   ASSERT_EQ(glb.animations.size(), 1u);
   EXPECT_TRUE(fs::exists(tmp_ / "walk/preview.png"));
   EXPECT_TRUE(fs::exists(tmp_ / "walk/stage.json"));
+}
+
+TEST_F(BodyCli, GalleryDrawsEveryPictureOfTheBody) {
+  const RunResult r = run("body", {"gallery", "--output", (tmp_ / "g").string(), "--quiet"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::set<std::string> expected = {"stage.json", "garments.png", "mean_tpose.png",
+                                    "mean_parts.png", "mean_apose.png", "mean_walk.png"};
+  for (const char* c : {"height", "weight", "shoulder_width", "hip_width", "chest", "waist",
+                        "arm_length", "leg_length", "torso_length", "head_size"}) {
+    expected.insert(std::string(c) + "_plus2.png");
+    expected.insert(std::string(c) + "_minus2.png");
+  }
+  for (const char* j : {"pelvis", "spine1", "spine2", "spine3", "left_collar", "left_shoulder",
+                        "left_hip", "neck", "left_knee", "left_elbow"}) {
+    expected.insert(std::string("weights_") + j + ".png");
+  }
+  for (const char* c : {"head", "hand", "crotch", "shoulder", "feet", "apose_front", "tpose_chest",
+                        "apose_chest", "walk_hips"}) {
+    expected.insert(std::string("closeup_") + c + ".png");
+  }
+  ASSERT_EQ(listing(tmp_ / "g"), expected);
+  // Every picture shows something in each of its four views (background: 40, 40, 40),
+  // and no two pictures are the same.
+  std::set<std::string> digests;
+  for (const std::string& name : expected) {
+    if (name == "stage.json") continue;
+    const cv::Mat img = cv::imread((tmp_ / "g" / name).string(), cv::IMREAD_COLOR);
+    ASSERT_FALSE(img.empty()) << name;
+    EXPECT_GE(img.rows, 60) << name;
+    const int views = 4, w = img.cols / views;
+    for (int v = 0; v < views; ++v) {
+      long shown = 0;
+      for (int y = 0; y < img.rows; ++y)
+        for (int x = v * w; x < (v + 1) * w; ++x) shown += img.at<cv::Vec3b>(y, x) != cv::Vec3b(40, 40, 40);
+      const double share = static_cast<double>(shown) / (static_cast<double>(w) * img.rows);
+      EXPECT_GT(share, 0.02) << name << " view " << v;
+      EXPECT_LT(share, 0.95) << name << " view " << v;
+    }
+    EXPECT_TRUE(digests.insert(readAll(tmp_ / "g" / name)).second) << name << " repeats a picture";
+  }
+  // The garments picture: three rows (outfits) of four views, taller than wide per view.
+  const cv::Mat garments = cv::imread((tmp_ / "g/garments.png").string());
+  EXPECT_GT(garments.rows, 3 * (garments.cols / 4));
 }
 
 TEST_F(BodyCli, BadInputsExitTwoAndWriteNothing) {

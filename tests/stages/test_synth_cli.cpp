@@ -25,9 +25,16 @@ const std::string kCmu = SIMULCAP_CMU_DIR;
 
 using SynthCli = CliTest;
 
-const std::vector<std::string> kShort = {"--preset", "tiny", "--set", "synth.turnaround_s=0.2",
-                                         "--set", "synth.performance_s=0.2", "--set",
-                                         "synth.checkpoint_every=2", "--quiet"};
+// 13 frames (7 turn-around, 3 blend, 3 performance) at 160 x 120 with 4 cm cloth: enough
+// for checkpoints every 2 frames and a kill half-way, in seconds (the files, not their
+// realism, are what these tests check).
+const std::vector<std::string> kShort = {
+    "--preset", "tiny", "--set", "synth.turnaround_s=0.2", "--set", "synth.performance_s=0.1",
+    "--set", "synth.blend_s=0.1", "--set", "synth.checkpoint_every=2", "--set",
+    "synth.gt_cloth.edge_m=0.04", "--set", "synth.camera.width=160", "--set",
+    "synth.camera.height=120", "--set", "synth.camera.fx=131.25", "--set",
+    "synth.camera.fy=131.25", "--set", "synth.camera.cx=79.5", "--set", "synth.camera.cy=59.5",
+    "--quiet"};
 
 std::vector<std::string> with(std::vector<std::string> a, const std::vector<std::string>& b) {
   a.insert(a.end(), b.begin(), b.end());
@@ -47,18 +54,19 @@ std::map<std::string, std::string> contents(const fs::path& dir) {
 TEST_F(SynthCli, SameSeedSameFilesAndAnInterruptedRunResumesToThem) {
   const RunResult a = run("synth", with(kShort, {"--output", (tmp_ / "a").string(), "--seed", "5"}));
   ASSERT_EQ(a.code, 0) << a.err;
-  const RunResult b = run("synth", with(kShort, {"--output", (tmp_ / "b").string(), "--seed", "5"}));
-  ASSERT_EQ(b.code, 0) << b.err;
   const auto ca = contents(tmp_ / "a");
   EXPECT_GT(ca.size(), 50u);
-  EXPECT_TRUE(ca == contents(tmp_ / "b"));
-  // Killed after 60 files (mid-sequence, after a checkpoint), then run again.
+  // Killed after 60 files (mid-sequence, after a checkpoint), then run again: the same
+  // files as the uninterrupted run of another process with the same seed (so this shows
+  // both the determinism of a seed and the resume).
   const RunResult killed = run("synth", with(kShort, {"--output", (tmp_ / "c").string(), "--seed", "5"}),
                                "SIMULCAP_ABORT_AFTER_WRITES=60");
   EXPECT_NE(killed.code, 0);
   EXPECT_FALSE(fs::exists(tmp_ / "c"));
+  EXPECT_TRUE(fs::is_directory(tmp_ / "c.partial"));
   const RunResult resumed = run("synth", with(kShort, {"--output", (tmp_ / "c").string(), "--seed", "5"}));
   ASSERT_EQ(resumed.code, 0) << resumed.err;
+  EXPECT_NE(readAll(tmp_ / "c/stage.json").find("\"resumed\": true"), std::string::npos);
   EXPECT_TRUE(ca == contents(tmp_ / "c"));
   const RunResult other = run("synth", with(kShort, {"--output", (tmp_ / "d").string(), "--seed", "6"}));
   ASSERT_EQ(other.code, 0) << other.err;
