@@ -45,7 +45,7 @@ struct SynthSpec {
   double fps = 30.0;
   double turnaroundS = 5.0;
   double aPoseDeg = 45.0;
-  double legAbductionDeg = 10.0;  ///< hips spread during the turn-around
+  double legAbductionDeg = 14.0;  ///< hips spread during the turn-around
   double performanceS = 10.0;
   double blendS = 0.5;
   std::string motion = "procedural";  ///< or the path of a BVH clip

@@ -39,7 +39,7 @@ struct TurnaroundOptions {
   /// Legs spread sideways by this much at each hip (abduction), in [0, 30]: the paper's
   /// subjects turn in an A-pose with open legs, which keeps the legs (and trouser legs)
   /// apart in the fused surface; see standingAPose. 0 = the legs of aPose().
-  double legAbductionDegrees = 10.0;
+  double legAbductionDegrees = 14.0;
   /// Rest (T-pose) joints of the body the motion is for (the root drop that keeps the
   /// spread feet on the floor is solved on them); unset = defaultBodyGeneratorJoints().
   std::optional<JointPositions> restJoints;

@@ -91,7 +91,7 @@ TEST(Turnaround, Covers360DegreesMonotonicallyInPlace) {
   EXPECT_GT(maxStep, 2.4 * kDeg);
   // Root fixed, rotation a pure yaw; the A-pose with the legs apart at both ends; the sway
   // tiny but present.
-  const BodyPose a = standingAPose(45.0, 10.0, defaultBodyGeneratorJoints());
+  const BodyPose a = standingAPose(45.0, 14.0, defaultBodyGeneratorJoints());
   EXPECT_LT(a.translation.y(), -0.005);  // spread legs: the pelvis lower than in the T-pose
   double sway = 0;
   for (const BodyPose& p : s.frames) {
@@ -438,6 +438,8 @@ TEST(BlendSequences, KeepsTheFeetOnTheFloorBetweenTwoStances) {
     EXPECT_EQ(kept.frames[i].translation.x(), naive.frames[i].translation.x());
     EXPECT_EQ(kept.frames[i].rotations[kLeftHip], naive.frames[i].rotations[kLeftHip]);
   }
+  std::printf("feet during the blend: %.2e m off the floor (naive slerp: %.2f mm)\n", worstKept,
+              1e3 * worstNaive);
   EXPECT_LT(worstKept, 1e-9);
   EXPECT_GT(worstNaive, 1e-3);
   EXPECT_LT(smoothness(kept, na - 1, na + blend).maxTranslationStep, 0.01);

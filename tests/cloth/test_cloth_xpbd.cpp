@@ -11,7 +11,6 @@
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdint>

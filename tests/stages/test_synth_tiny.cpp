@@ -207,7 +207,7 @@ TEST_F(SynthTiny, NoiseFollowsTheSensorModelOnTheSubject) {
 }
 
 TEST_F(SynthTiny, TurnsAroundWithTheTrouserLegsApart) {
-  // The subject turns in an A-pose with open legs (synth.leg_abduction_deg, 10 degrees):
+  // The subject turns in an A-pose with open legs (synth.leg_abduction_deg, 14 degrees):
   // the trouser legs at least 5 cm apart from mid-thigh down in every turn-around frame;
   // the performance starts from the plain A-pose, so the legs close during the blend.
   const RgbdSequence seq = RgbdSequence::open(*dir_);
@@ -223,9 +223,9 @@ TEST_F(SynthTiny, TurnsAroundWithTheTrouserLegsApart) {
   }
   std::printf("[ legs     ] narrowest trouser-leg gap below mid-thigh in the turn-around: %.1f mm\n",
               1000 * narrowest);
-  // The ankles: 2 L sin(10 deg), about 28 cm, farther apart than the hips.
+  // The ankles: 2 L sin(14 deg), about 40 cm, farther apart than the hips.
   const auto& j = seq.gtJoints()[0];
-  EXPECT_GT((j[kLeftAnkle] - j[kRightAnkle]).norm(), (j[kLeftHip] - j[kRightHip]).norm() + 0.15);
+  EXPECT_GT((j[kLeftAnkle] - j[kRightAnkle]).norm(), (j[kLeftHip] - j[kRightHip]).norm() + 0.3);
 }
 
 }  // namespace
