@@ -20,29 +20,16 @@ namespace {
 namespace fs = std::filesystem;
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-class SynthShort : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() { dir_ = new fs::path(synthFixture(kSynthShort, &error_)); }
-  static void TearDownTestSuite() {
-    delete dir_;
-    dir_ = nullptr;
-  }
-  void SetUp() override { ASSERT_FALSE(dir_->empty()) << error_; }
-
-  static fs::path* dir_;
-  static std::string error_;
-};
-fs::path* SynthShort::dir_ = nullptr;
-std::string SynthShort::error_;
+class SynthShort : public SynthSequenceTest<kSynthShort> {};
 
 TEST_F(SynthShort, TurnsAroundAtTheSpeedOfThePapersSubjects) {
-  const RgbdSequence seq = RgbdSequence::open(*dir_);
+  const RgbdSequence seq = RgbdSequence::open(dir());
   EXPECT_NO_THROW(seq.validateFull());
   ASSERT_TRUE(seq.turnaround() && seq.performance());
   const int turn = seq.turnaround()->end - seq.turnaround()->first;
   EXPECT_EQ(turn, 91);  // 3 s at 30 fps, both ends
   EXPECT_EQ(seq.performance()->end - seq.performance()->first, 45);  // 0.5 s blend + 1 s
-  const PoseSequence poses = readPoseSequence(*dir_ / "gt/body/poses.json");
+  const PoseSequence poses = readPoseSequence(dir() / "gt/body/poses.json");
   ASSERT_EQ(static_cast<int>(poses.frames.size()), seq.frameCount());
   const std::vector<double> yaw = rootYawPerFrame(poses);
   EXPECT_NEAR(std::abs(yaw[turn - 1] - yaw[0]), 2 * 3.14159265358979323846, 1e-6);
@@ -54,11 +41,11 @@ TEST_F(SynthShort, TurnsAroundAtTheSpeedOfThePapersSubjects) {
 }
 
 TEST_F(SynthShort, TurnsAroundWithTheTrouserLegsApart) {
-  const RgbdSequence seq = RgbdSequence::open(*dir_);
+  const RgbdSequence seq = RgbdSequence::open(dir());
   for (int i = 0; i < seq.turnaround()->end; i += 10) {
     char name[32];
     std::snprintf(name, sizeof name, "%06d", i);
-    EXPECT_GT(trouserLegGap(readPly(*dir_ / "gt/mesh" / name / "lower.ply"), seq.gtJoints()[i]),
+    EXPECT_GT(trouserLegGap(readPly(dir() / "gt/mesh" / name / "lower.ply"), seq.gtJoints()[i]),
               0.05)
         << "frame " << i;
   }

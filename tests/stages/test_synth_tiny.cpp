@@ -32,25 +32,10 @@ int runStage(const std::string& stage, const std::vector<std::string>& args) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-class SynthTiny : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new fs::path(synthFixture(kSynthTiny, &error_));
-  }
-  static void TearDownTestSuite() {
-    delete dir_;
-    dir_ = nullptr;
-  }
-  void SetUp() override { ASSERT_FALSE(dir_->empty()) << error_; }
-
-  static fs::path* dir_;
-  static std::string error_;
-};
-fs::path* SynthTiny::dir_ = nullptr;
-std::string SynthTiny::error_;
+class SynthTiny : public SynthSequenceTest<kSynthTiny> {};
 
 TEST_F(SynthTiny, PassesTheReaderValidationWithRangesReferenceAndGroundTruth) {
-  const RgbdSequence seq = RgbdSequence::open(*dir_);
+  const RgbdSequence seq = RgbdSequence::open(dir());
   EXPECT_NO_THROW(seq.validateFull());
   EXPECT_GE(seq.frameCount(), 24);
   ASSERT_TRUE(seq.turnaround().has_value());
@@ -66,22 +51,22 @@ TEST_F(SynthTiny, PassesTheReaderValidationWithRangesReferenceAndGroundTruth) {
   for (const char* f : {"gt/joints.json", "gt/canonical/body.ply", "gt/canonical/upper.ply",
                         "gt/canonical/lower.ply", "gt/canonical/dressed.ply", "gt/body/model.body",
                         "gt/body/poses.json", "gt/body/info.json", "preview.png", "stage.json"}) {
-    EXPECT_TRUE(fs::is_regular_file(*dir_ / f)) << f;
+    EXPECT_TRUE(fs::is_regular_file(dir() / f)) << f;
   }
   // inspect accepts it too (the same validation, from the command line).
-  EXPECT_EQ(runStage("inspect", {dir_->string()}), 0);
+  EXPECT_EQ(runStage("inspect", {dir().string()}), 0);
 }
 
 TEST_F(SynthTiny, GroundTruthMeshesReproduceTheCleanDepthAndLabels) {
-  const RgbdSequence seq = RgbdSequence::open(*dir_);
+  const RgbdSequence seq = RgbdSequence::open(dir());
   const PinholeCamera& cam = seq.camera().intrinsics;
   Rasterizer r(cam);
   for (int i : {0, seq.frameCount() / 2, seq.frameCount() - 1}) {
     char name[32];
     std::snprintf(name, sizeof name, "%06d", i);
-    const TriMesh body = readPly(*dir_ / "gt/mesh" / name / "body.ply");
-    const TriMesh upper = readPly(*dir_ / "gt/mesh" / name / "upper.ply");
-    const TriMesh lower = readPly(*dir_ / "gt/mesh" / name / "lower.ply");
+    const TriMesh body = readPly(dir() / "gt/mesh" / name / "body.ply");
+    const TriMesh upper = readPly(dir() / "gt/mesh" / name / "upper.ply");
+    const TriMesh lower = readPly(dir() / "gt/mesh" / name / "lower.ply");
     r.clear();
     RasterOptions closed;
     closed.cull_back_faces = true;
@@ -91,7 +76,7 @@ TEST_F(SynthTiny, GroundTruthMeshesReproduceTheCleanDepthAndLabels) {
     r.draw(upper, 1);
     r.draw(lower, 2);
     const RasterBuffers& buf = r.buffers();
-    const cv::Mat depth = cv::imread((*dir_ / "gt/depth" / (std::string(name) + ".png")).string(),
+    const cv::Mat depth = cv::imread((dir() / "gt/depth" / (std::string(name) + ".png")).string(),
                                      cv::IMREAD_UNCHANGED);
     const cv::Mat labels = seq.readGtLabels(i);
     long subject = 0, mismatched = 0, depthOff = 0;
@@ -116,7 +101,7 @@ TEST_F(SynthTiny, GroundTruthMeshesReproduceTheCleanDepthAndLabels) {
 }
 
 TEST_F(SynthTiny, BothCamerasSeeTheSameGroundTruthThroughTheirTransform) {
-  const RgbdSequence seq = RgbdSequence::open(*dir_);
+  const RgbdSequence seq = RgbdSequence::open(dir());
   const CameraInfo& back = seq.reference("back").camera();
   ASSERT_TRUE(back.T_main_from_cam.has_value());
   const Eigen::Matrix4d Tmb = *back.T_main_from_cam;
@@ -126,7 +111,7 @@ TEST_F(SynthTiny, BothCamerasSeeTheSameGroundTruthThroughTheirTransform) {
   std::snprintf(name, sizeof name, "%06d", i);
   TriMesh all;
   for (const char* part : {"body", "upper", "lower"}) {
-    appendMesh(all, readPly(*dir_ / "gt/mesh" / name / (std::string(part) + ".ply")));
+    appendMesh(all, readPly(dir() / "gt/mesh" / name / (std::string(part) + ".ply")));
   }
   // Back-camera pixels of the subject (the GT meshes rendered through the back camera),
   // lifted from the written clean back depth into main coordinates, lie on the GT meshes.
@@ -135,7 +120,7 @@ TEST_F(SynthTiny, BothCamerasSeeTheSameGroundTruthThroughTheirTransform) {
   const RasterBuffers& buf = r.buffers();
   auto layerAt = [&](int x, int y) { return buf.layer_id[buf.index(x, y)]; };
   const cv::Mat depth =
-      cv::imread((*dir_ / "gt/reference/back/depth" / (std::string(name) + ".png")).string(),
+      cv::imread((dir() / "gt/reference/back/depth" / (std::string(name) + ".png")).string(),
                  cv::IMREAD_UNCHANGED);
   const PointToMesh onMesh(all);
   const PinholeCamera& c = back.intrinsics;
@@ -159,13 +144,13 @@ TEST_F(SynthTiny, BothCamerasSeeTheSameGroundTruthThroughTheirTransform) {
 }
 
 TEST_F(SynthTiny, GarmentsAreManifoldAndOutsideTheBodyInEveryFrame) {
-  const RgbdSequence seq = RgbdSequence::open(*dir_);
+  const RgbdSequence seq = RgbdSequence::open(dir());
   for (int i = 0; i < seq.frameCount(); ++i) {
     char name[32];
     std::snprintf(name, sizeof name, "%06d", i);
-    const TriMesh body = readPly(*dir_ / "gt/mesh" / name / "body.ply");
+    const TriMesh body = readPly(dir() / "gt/mesh" / name / "body.ply");
     for (const char* part : {"upper", "lower"}) {
-      const TriMesh g = readPly(*dir_ / "gt/mesh" / name / (std::string(part) + ".ply"));
+      const TriMesh g = readPly(dir() / "gt/mesh" / name / (std::string(part) + ".ply"));
       EXPECT_EQ(validateClothMesh(g), "") << "frame " << i << " " << part;
       EXPECT_FALSE(meshBoundaryLoops(g).empty());
       const std::vector<double> d = signedDistanceToClosedMesh(body, g.vertices);
@@ -182,11 +167,11 @@ TEST_F(SynthTiny, NoiseFollowsTheSensorModelOnTheSubject) {
   // Written (noisy) depth against the clean ground truth on subject pixels: the spread
   // grows with distance as sigma(z) does (~8 mm at 2.3 m), far below a centimetre-level
   // error of the geometry.
-  const RgbdSequence seq = RgbdSequence::open(*dir_);
+  const RgbdSequence seq = RgbdSequence::open(dir());
   const int i = 0;
   const cv::Mat noisy = seq.readDepth(i);
   const cv::Mat clean =
-      cv::imread((*dir_ / "gt/depth/000000.png").string(), cv::IMREAD_UNCHANGED);
+      cv::imread((dir() / "gt/depth/000000.png").string(), cv::IMREAD_UNCHANGED);
   const cv::Mat labels = seq.readGtLabels(i);
   double sum = 0.0, sum2 = 0.0;
   long n = 0;
@@ -210,13 +195,13 @@ TEST_F(SynthTiny, TurnsAroundWithTheTrouserLegsApart) {
   // The subject turns in an A-pose with open legs (synth.leg_abduction_deg, 14 degrees):
   // the trouser legs at least 5 cm apart from mid-thigh down in every turn-around frame;
   // the performance starts from the plain A-pose, so the legs close during the blend.
-  const RgbdSequence seq = RgbdSequence::open(*dir_);
+  const RgbdSequence seq = RgbdSequence::open(dir());
   const int turn = seq.turnaround()->end;
   double narrowest = 1e9;
   for (int i = 0; i < turn; i += 3) {
     char name[32];
     std::snprintf(name, sizeof name, "%06d", i);
-    const double gap = trouserLegGap(readPly(*dir_ / "gt/mesh" / name / "lower.ply"),
+    const double gap = trouserLegGap(readPly(dir() / "gt/mesh" / name / "lower.ply"),
                                      seq.gtJoints()[i]);
     narrowest = std::min(narrowest, gap);
     EXPECT_GT(gap, 0.05) << "frame " << i;

@@ -82,4 +82,19 @@ inline std::filesystem::path synthFixture(const SynthFixtureSpec& spec, std::str
   return dir;
 }
 
+/// @brief A test suite on one fixture's sequence: dir() is its folder; every test fails
+/// with the reason when the sequence cannot be had. Use as
+/// `class MySuite : public SynthSequenceTest<kSynthTiny> {};`.
+template <const SynthFixtureSpec& Spec>
+class SynthSequenceTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { dir_ = synthFixture(Spec, &error_); }
+  void SetUp() override { ASSERT_FALSE(dir_.empty()) << error_; }
+  static const std::filesystem::path& dir() { return dir_; }
+
+ private:
+  inline static std::filesystem::path dir_;
+  inline static std::string error_;
+};
+
 }  // namespace simulcap::test
