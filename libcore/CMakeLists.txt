@@ -67,6 +67,7 @@ if(CLOTH_SRC)
   set_source_files_properties(
     ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothKernels.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothXpbd.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothSolver.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cloth/BodyCollision.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothCcd.cpp
     TARGET_DIRECTORY simulcap_cloth PROPERTIES COMPILE_OPTIONS -fno-rounding-math)
 endif()
 

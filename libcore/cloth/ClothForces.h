@@ -98,14 +98,19 @@ inline double stretchEnergy(double length, double restLength, double k) {
 // Numerical guard (a documented deviation): |grad_2| = 1/h1 grows without bound as face 1
 // collapses (h1 -> 0), and with it the hinge's stiffness w/h1^2, so a triangle crushed in
 // an armpit by the body's motion makes explicit integration explode within a few steps at
-// the paper's dt. The kernels therefore floor |N1|^2 and |N2|^2 at gamma^2 times their rest
-// values (gamma = cloth.torsion_lever_floor, 1 by default), so |grad_2| = |e| |N1| /
-// max(|N1|^2, gamma^2 |N1_rest|^2) <= 1 / (gamma h1_rest): no face is ever stiffer than
-// 1/gamma^2 times at rest, and on a face crushed to a sliver the force fades out with its
-// normal (whose direction is noise by then). Wherever the faces are at least gamma^2 as
-// large as at rest the forces are exactly the gradient above; on smaller ones they are
-// smaller (and no longer an exact gradient). Linear momentum is still conserved
-// (F_0 + F_1 + F_2 + F_3 = 0).
+// the paper's dt. The kernels therefore scale the whole gradient by one factor
+//
+//   lambda = min(1, |N1|^2 / f1, |N2|^2 / f2),   f_k = gamma^2 |N_k,rest|^2
+//
+// (gamma = cloth.torsion_lever_floor, 1 by default): F_k = -w d_alpha lambda grad_k alpha.
+// Then |F_2| <= w |d_alpha| |e| |N1| / f1 <= w |d_alpha| / (gamma h1_rest): no face is ever
+// stiffer than 1/gamma^2 times at rest, and on a face crushed to a sliver the force fades
+// out with its normal (whose direction is noise by then). Wherever both faces are at least
+// gamma^2 their rest size (lambda = 1) the forces are exactly the gradient above; elsewhere
+// they are a positive multiple of it, so they still sum to zero and, the gradient being
+// rotation invariant, exert no net torque: a floored hinge conserves linear and angular
+// momentum. (Flooring each face's |N|^2 separately, the first version, scaled only the
+// crushed wing and left a net torque.)
 
 /// @brief atan2 without libm: Abramowitz and Stegun 4.4.49 (a degree-17 odd polynomial on
 /// [0, 1], |error| <= 2e-8 rad, below float rounding) with octant reduction. Branch free,
@@ -145,8 +150,17 @@ inline float dihedralAngle(const Vec3f& x0, const Vec3f& x1, const Vec3f& x2, co
   return fastAtan2(n1.cross(n2).dot(e), e.norm() * n1.dot(n2));
 }
 
+/// @brief The lever floor's factor lambda = min(1, |N1|^2 / f1, |N2|^2 / f2) for floors
+/// f1, f2 > 0 (1 when a floor is 0: no guard).
+inline float leverFloorScale(float normalSq1, float normalSq2, float floor1, float floor2) {
+  float s = 1.0f;
+  if (floor1 > 0.0f) s = std::min(s, normalSq1 / floor1);
+  if (floor2 > 0.0f) s = std::min(s, normalSq2 / floor2);
+  return s;
+}
+
 /// @brief grad_k alpha for k = 0..3 (Bridson et al. 2003), finite at flat hinges; with
-/// floors > 0 on |N1|^2 and |N2|^2 the guarded lever arms described above.
+/// floors f1, f2 > 0 on |N1|^2 and |N2|^2, lambda grad_k alpha (the guard above).
 inline void dihedralAngleGradient(const Vec3f& x0, const Vec3f& x1, const Vec3f& x2,
                                   const Vec3f& x3, Vec3f grad[4], float minNormalSq1 = 0.0f,
                                   float minNormalSq2 = 0.0f) {
@@ -157,8 +171,10 @@ inline void dihedralAngleGradient(const Vec3f& x0, const Vec3f& x1, const Vec3f&
   const float el = std::sqrt(e2);
   const float s2 = (x2 - x0).dot(e) / e2;
   const float s3 = (x3 - x0).dot(e) / e2;
-  grad[2] = (-el / std::max({n1.squaredNorm(), minNormalSq1, 1e-24f})) * n1;
-  grad[3] = (-el / std::max({n2.squaredNorm(), minNormalSq2, 1e-24f})) * n2;
+  const float lambda =
+      leverFloorScale(n1.squaredNorm(), n2.squaredNorm(), minNormalSq1, minNormalSq2);
+  grad[2] = (-el * lambda / std::max(n1.squaredNorm(), 1e-24f)) * n1;
+  grad[3] = (-el * lambda / std::max(n2.squaredNorm(), 1e-24f)) * n2;
   grad[0] = -(1.0f - s2) * grad[2] - (1.0f - s3) * grad[3];
   grad[1] = -s2 * grad[2] - s3 * grad[3];
 }

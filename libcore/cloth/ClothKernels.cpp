@@ -176,10 +176,10 @@ void evalTorsionSprings(const TorsionSprings& hinges, const ClothIncidence& inci
       restAngle = padAngle, restLength = padLength, stretch = padStretch;
       restN1 = padN1, restN2 = padN2;
     }
-    for (int i = 0; i < kBatch; ++i) {
+    for (int i = 0; i < kBatch; ++i) {  // inverse floors 1 / f (ClothForces.h)
       const float a = leverFloorSq * restN1[i], b = leverFloorSq * restN2[i];
-      floor1[i] = a > 1e-18f ? a : 1e-18f;
-      floor2[i] = b > 1e-18f ? b : 1e-18f;
+      floor1[i] = 1.0f / (a > 1e-18f ? a : 1e-18f);
+      floor2[i] = 1.0f / (b > 1e-18f ? b : 1e-18f);
     }
     for (int i = 0; i < kBatch; i += 4) {
       for (int j = 0; j < 4; ++j)
@@ -204,16 +204,20 @@ void evalTorsionSprings(const TorsionSprings& hinges, const ClothIncidence& inci
       const float moment = w * wrapAngle(fastAtan2(sinTerm, cosTerm) - restAngle[i]);
       const float n1raw = n1x * n1x + n1y * n1y + n1z * n1z;
       const float n2raw = n2x * n2x + n2y * n2y + n2z * n2z;
-      // Lever floor (ClothForces.h): a crushed face is no stiffer than gamma times rest.
-      const float lo1 = floor1[i], lo2 = floor2[i];  // loaded first: a select, not a branch
-      const float n1sq = n1raw > lo1 ? n1raw : lo1;
-      const float n2sq = n2raw > lo2 ? n2raw : lo2;
+      // Lever floor (ClothForces.h): the whole gradient scaled by lambda = min(1, |N1|^2 /
+      // f1, |N2|^2 / f2), so a crushed face is no stiffer than 1/gamma^2 times at rest and
+      // the hinge stays torque free.
+      const float q1 = n1raw * floor1[i], q2 = n2raw * floor2[i];
+      const float q = q1 < q2 ? q1 : q2;
+      const float lambda = q < 1.0f ? q : 1.0f;
+      const float n1sq = n1raw > 1e-18f ? n1raw : 1e-18f;
+      const float n2sq = n2raw > 1e-18f ? n2raw : 1e-18f;
       const float inv2 = invEl * invEl;
       const float s2 = (ax * ex + ay * ey + az * ez) * inv2;
       const float s3 = (bx * ex + by * ey + bz * ez) * inv2;
       // F_2 = -M grad_2 = M |e| N1 / |N1|^2, F_3 likewise (one division for both);
       // F_1 = -s2 F_2 - s3 F_3 and F_0 = -(1 - s2) F_2 - (1 - s3) F_3 = -(F_1 + F_2 + F_3).
-      const float r = moment * el / (n1sq * n2sq);
+      const float r = lambda * moment * el / (n1sq * n2sq);
       const float c2 = r * n2sq;
       const float c3 = r * n1sq;
       const float f2x = c2 * n1x, f2y = c2 * n1y, f2z = c2 * n1z;

@@ -32,7 +32,8 @@ void evalStretchSprings(const StretchSprings& springs, const ClothIncidence& inc
 /// edge: F_j = -w wrap(alpha - alpha0) grad_j alpha on the hinge's vertex j (0, 1 edge;
 /// 2, 3 wings), plus (k/2)(1 - L/l) e on vertex 0 and its negation on vertex 1, written to
 /// entries incidence.hingeEntry.
-/// |N1|^2 and |N2|^2 are floored at leverFloorSq times their rest values (ClothForces.h).
+/// With the lever floor the gradient is scaled by lambda = min(1, |N1|^2 / f1, |N2|^2 / f2), f = leverFloorSq times the rest
+/// |N|^2 (the torque-free lever floor of ClothForces.h).
 void evalTorsionSprings(const TorsionSprings& hinges, const ClothIncidence& incidence,
                         const Vec4f* x, float k, float w, float leverFloorSq, int begin,
                         int end, Vec4f* forces);

@@ -12,6 +12,8 @@
 #include "body/Skinning.h"
 #include "cloth/BodyCollision.h"
 #include "cloth/ClothForces.h"
+#include "cloth/ClothKernels.h"
+#include "cloth/ClothModel.h"
 #include "cloth/ClothParams.h"
 #include "cloth/ClothSolver.h"
 #include "cloth/Garment.h"
@@ -144,18 +146,21 @@ TEST(GarmentDressing, ShirtAndTrousersSettleOnAStrideWithoutPenetration) {
   EXPECT_LT(kinetic, 0.5 * solver.model().totalMass() * 0.1 * 0.1);
 }
 
-TEST(TorsionLeverFloor, CrushedFacesGetBoundedForces) {
+TEST(TorsionLeverFloor, CrushedFacesGetBoundedTorqueFreeForces) {
   // A flat hinge of 2 cm edges (wing heights 1.7 cm) whose wing x2 is pushed onto the
   // shared edge and folded a little: the exact gradient is 1/h, about 10^6 times the rest
-  // lever. With the floor |N1|^2 >= |N1_rest|^2 the force is e |N1| / max(|N1|^2, floor) <=
-  // w |d_alpha| / h_rest, and fades as the face (and its normal) vanishes.
+  // lever. With the floor (f = |N_rest|^2) the whole gradient is scaled by lambda =
+  // min(1, |N1|^2 / f1, |N2|^2 / f2): |F_2| <= w |d_alpha| / h_rest, fading as the face (and
+  // its normal) vanishes, and the four forces stay a multiple of the exact ones, so they
+  // sum to zero and exert no torque.
   const Vec3f x0(0, 0, 0), x1(0.02f, 0, 0), x3(0.01f, -0.017f, 0);
   const Vec3f rest2(0.01f, 0.017f, 0);
   const Vec3f e = x1 - x0;
   const float restSq1 = e.cross(rest2 - x0).squaredNorm();
   const float restSq2 = (x3 - x0).cross(e).squaredNorm();
-  for (const float h : {0.017e-6f, 0.017e-3f, 0.5f * 0.017f}) {
+  for (const float h : {0.017e-6f, 0.017e-3f, 0.003f, 0.5f * 0.017f}) {
     const Vec3f crushed(0.01f, h, h);  // height ~1.4 h over the edge, folded by 45 degrees
+    const Vec3f x[4] = {x0, x1, crushed, x3};
     Vec3f exact[4], guarded[4];
     torsionForces(x0, x1, crushed, x3, 0.0f, 0.05f, exact);
     torsionForces(x0, x1, crushed, x3, 0.0f, 0.05f, guarded, restSq1, restSq2);
@@ -164,11 +169,58 @@ TEST(TorsionLeverFloor, CrushedFacesGetBoundedForces) {
     const float bound = wd / 0.017f;
     EXPECT_NEAR(exact[2].norm(), wd / (std::sqrt(2.0f) * h), 1e-3f * wd / h) << "h " << h;
     EXPECT_LE(guarded[2].norm(), 1.001f * bound) << "h " << h;
-    EXPECT_NEAR(guarded[3].norm(), exact[3].norm(), 1e-5f * bound);  // the intact face
-    Vec3f sum = Vec3f::Zero();
-    for (const Vec3f& g : guarded) sum += g;
-    EXPECT_LT(sum.norm(), 1e-5f * bound);  // momentum still conserved
+    // One factor for all four vertices.
+    const float lambda = guarded[2].norm() / exact[2].norm();
+    EXPECT_LT(lambda, 1.0f) << "h " << h;
+    for (int k = 0; k < 4; ++k)
+      EXPECT_LT((guarded[k] - lambda * exact[k]).norm(), 1e-4f * bound + 1e-5f * guarded[k].norm())
+          << "h " << h << " vertex " << k;
+    // Momentum: zero net force and zero net torque (about the origin and about x3).
+    Vec3f sum = Vec3f::Zero(), torque = Vec3f::Zero(), torque3 = Vec3f::Zero();
+    for (int k = 0; k < 4; ++k) {
+      sum += guarded[k];
+      torque += x[k].cross(guarded[k]);
+      torque3 += (x[k] - x3).cross(guarded[k]);
+    }
+    EXPECT_LT(sum.norm(), 1e-5f * bound) << "h " << h;
+    // |torque| against the scale of a single vertex's moment (lever 2 cm).
+    EXPECT_LT(torque.norm(), 1e-5f * 0.02f * bound) << "h " << h;
+    EXPECT_LT(torque3.norm(), 1e-5f * 0.02f * bound) << "h " << h;
   }
+}
+
+TEST(TorsionLeverFloor, KernelMatchesTheReferenceAndIsTorqueFree) {
+  // The per-step kernel on a crushed fold (the case: a 3 mm face folded 0.5 rad)
+  // against the scalar reference, and its net torque against the unguarded forces' scale.
+  TriMesh m;
+  m.vertices = {Vec3f(0, 0, 0), Vec3f(0.02f, 0, 0), Vec3f(0.01f, 0.017f, 0), Vec3f(0.01f, -0.017f, 0)};
+  m.faces = {Vec3i(0, 1, 2), Vec3i(1, 0, 3)};
+  const ClothModel model = ClothModel::fromMesh(m, 2.9f);
+  ASSERT_EQ(model.torsionSprings().size(), 1);
+  const float hc = 0.003f;  // crushed height, folded by 0.5 rad about the edge
+  std::vector<Vec4f> x = {toVec4(m.vertices[0]), toVec4(m.vertices[1]),
+                          toVec4(Vec3f(0.01f, hc * std::cos(0.5f), hc * std::sin(0.5f))),
+                          toVec4(m.vertices[3])};
+  const ClothIncidence& inc = model.incidence();
+  std::vector<Vec4f> forces(inc.entryCount(), Vec4f::Zero());
+  evalTorsionSprings(model.torsionSprings(), inc, x.data(), 0.0f, 0.05f, 1.0f, 0, 1, forces.data());
+  Vec3f f[4] = {Vec3f::Zero(), Vec3f::Zero(), Vec3f::Zero(), Vec3f::Zero()};
+  for (int v = 0; v < 4; ++v)
+    for (int k = inc.rowBegin[v]; k < inc.rowBegin[v + 1]; ++k) f[v] += toVec3(forces[k]);
+  const TorsionSprings& t = model.torsionSprings();
+  const int id[4] = {t.v0[0], t.v1[0], t.v2[0], t.v3[0]};
+  Vec3f ref[4];
+  torsionForces(toVec3(x[id[0]]), toVec3(x[id[1]]), toVec3(x[id[2]]), toVec3(x[id[3]]),
+                t.restAngle[0], 0.05f, ref, t.restNormalSq1[0], t.restNormalSq2[0]);
+  Vec3f torque = Vec3f::Zero();
+  float scale = 0.0f;
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_LT((f[id[k]] - ref[k]).norm(), 1e-4f * ref[k].norm() + 1e-9f) << k;
+    torque += toVec3(x[id[k]]).cross(f[id[k]]);
+    scale = std::max(scale, 0.02f * f[id[k]].norm());
+  }
+  ASSERT_GT(scale, 0.0f);
+  EXPECT_LT(torque.norm(), 1e-5f * scale) << torque.norm() << " N m";
 }
 
 }  // namespace
