@@ -61,7 +61,8 @@ void GroundTruthCloth::poseBody(const BodyPose& pose) {
 
 void GroundTruthCloth::start(const BodyPose& first) {
   poseBody(first);
-  collider_ = std::make_unique<BodyCollider>(model_.faces, bodyMesh_.vertices, options_.collision);
+  collider_ = std::make_unique<BodyCollider>(model_.faces, bodyMesh_.vertices, options_.collision,
+                                               bodyCollisionParts(model_));
   for (int v : waistband_) solver_->pin(v);  // fixed where dressAndSettle puts them
   dressAndSettle(*solver_, *collider_, bodyMesh_, skinGarment(binding_, ws_), options_.dressing);
 }
@@ -116,7 +117,8 @@ void GroundTruthCloth::restoreState(const std::vector<float>& state, const BodyP
     s.v[i] = Eigen::Map<const Vec4f>(state.data() + 4 * (n + i));
   }
   poseBody(pose);
-  collider_ = std::make_unique<BodyCollider>(model_.faces, bodyMesh_.vertices, options_.collision);
+  collider_ = std::make_unique<BodyCollider>(model_.faces, bodyMesh_.vertices, options_.collision,
+                                               bodyCollisionParts(model_));
   for (int v : waistband_) solver_->pin(v);  // as after any frame: fixed, velocity 0
 }
 

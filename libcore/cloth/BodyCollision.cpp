@@ -1,21 +1,46 @@
 #include "cloth/BodyCollision.h"
 
 #include <tbb/blocked_range.h>
-
-#include <Eigen/Geometry>
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <stdexcept>
+#include <tuple>
 
 #include "base/Error.h"
+#include "body/BodyModel.h"
 #include "cloth/ClothSolver.h"
 #include "config/Config.h"
 
 namespace simulcap {
+
+namespace {
+
+/// How far a contact walk may go in one search (faces); a walk that has not settled by
+/// then stops where it is (it only ever moves closer).
+constexpr int kMaxWalkSteps = 128;
+
+/// Number of barycentric coordinates that are exactly 0 (0: interior, 1: edge, 2: corner).
+int zeroCount(const Vec3f& b) { return (b[0] == 0.0f) + (b[1] == 0.0f) + (b[2] == 0.0f); }
+
+Vec3f unitNormal(const Vec3f& a, const Vec3f& b, const Vec3f& c) {
+  const Vec3f n = (b - a).cross(c - a);
+  const float l = n.norm();
+  return l > 0.0f ? Vec3f(n / l) : Vec3f::Zero();
+}
+
+/// Union-find root with path halving.
+int findRoot(std::vector<int>& parent, int i) {
+  while (parent[i] != i) i = parent[i] = parent[parent[i]];
+  return i;
+}
+
+}  // namespace
 
 Vec3f closestPointOnTriangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c,
                              Vec3f& bary) {
@@ -53,6 +78,7 @@ BodyCollisionParams BodyCollisionParams::fromConfig(const Config& config) {
   BodyCollisionParams p;
   p.thickness = config.get<float>("cloth.collision.thickness_m");
   p.searchRadius = config.get<float>("cloth.collision.search_radius_m");
+  p.slideRadius = config.get<float>("cloth.collision.slide_radius_m");
   p.friction = config.get<float>("cloth.collision.friction");
   auto check = [](const char* key, float v, bool positive) {
     if (!std::isfinite(v) || v < 0.0f || (positive && v == 0.0f)) {
@@ -62,20 +88,92 @@ BodyCollisionParams BodyCollisionParams::fromConfig(const Config& config) {
   };
   check("cloth.collision.thickness_m", p.thickness, false);
   check("cloth.collision.search_radius_m", p.searchRadius, true);
+  check("cloth.collision.slide_radius_m", p.slideRadius, true);
   check("cloth.collision.friction", p.friction, false);
   return p;
 }
 
+std::vector<int> bodyCollisionParts(const BodyModel& body) {
+  std::vector<int> parts(body.faces.size(), 0);
+  for (std::size_t f = 0; f < body.faces.size(); ++f) {
+    switch (body.partLabels[body.faces[f][0]]) {
+      case BodyPart::kLeftUpperArm: case BodyPart::kLeftForearm: case BodyPart::kLeftHand:
+        parts[f] = 1; break;
+      case BodyPart::kRightUpperArm: case BodyPart::kRightForearm: case BodyPart::kRightHand:
+        parts[f] = 2; break;
+      case BodyPart::kLeftThigh: case BodyPart::kLeftShin: case BodyPart::kLeftFoot:
+        parts[f] = 3; break;
+      case BodyPart::kRightThigh: case BodyPart::kRightShin: case BodyPart::kRightFoot:
+        parts[f] = 4; break;
+      default:
+        parts[f] = 0;  // head, neck, torso, pelvis
+    }
+  }
+  return parts;
+}
+
 BodyCollider::BodyCollider(std::vector<Vec3i> faces, const std::vector<Vec3f>& positions,
-                           BodyCollisionParams params)
-    : faces_(std::move(faces)), prev_(positions), cur_(positions), params_(params) {
+                           BodyCollisionParams params, std::vector<int> faceParts)
+    : faces_(std::move(faces)), facePart_(std::move(faceParts)), prev_(positions),
+      cur_(positions), params_(params) {
   const int n = static_cast<int>(positions.size());
+  const int nf = static_cast<int>(faces_.size());
   for (const Vec3i& f : faces_) {
     for (int k = 0; k < 3; ++k) {
       if (f[k] < 0 || f[k] >= n) throw std::invalid_argument("BodyCollider: bad face index");
     }
   }
   if (faces_.empty()) throw std::invalid_argument("BodyCollider: no faces");
+  // Faces around each vertex (CSR) and the neighbour across each edge.
+  vertexFaceStart_.assign(n + 1, 0);
+  for (const Vec3i& f : faces_)
+    for (int k = 0; k < 3; ++k) ++vertexFaceStart_[f[k] + 1];
+  for (int j = 0; j < n; ++j) vertexFaceStart_[j + 1] += vertexFaceStart_[j];
+  vertexFaces_.resize(vertexFaceStart_[n]);
+  std::vector<int> cursor(vertexFaceStart_.begin(), vertexFaceStart_.end() - 1);
+  for (int t = 0; t < nf; ++t)
+    for (int k = 0; k < 3; ++k) vertexFaces_[cursor[faces_[t][k]]++] = t;
+  faceNeighbour_.assign(3 * nf, -1);
+  for (int t = 0; t < nf; ++t) {
+    for (int e = 0; e < 3; ++e) {
+      const int a = faces_[t][e], b = faces_[t][(e + 1) % 3];
+      // The face that traverses the edge the other way (b -> a); any one if non-manifold.
+      for (int i = vertexFaceStart_[a]; i < vertexFaceStart_[a + 1]; ++i) {
+        const int u = vertexFaces_[i];
+        if (u == t) continue;
+        const Vec3i& g = faces_[u];
+        for (int k = 0; k < 3; ++k) {
+          if (g[k] == b && g[(k + 1) % 3] == a) faceNeighbour_[3 * t + e] = u;
+        }
+      }
+    }
+  }
+  if (facePart_.empty()) {
+    // Parts = connected components (faces sharing a vertex).
+    std::vector<int> parent(n);
+    std::iota(parent.begin(), parent.end(), 0);
+    for (const Vec3i& f : faces_) {
+      parent[findRoot(parent, f[1])] = findRoot(parent, f[0]);
+      parent[findRoot(parent, f[2])] = findRoot(parent, f[0]);
+    }
+    std::vector<int> id(n, -1);
+    int next = 0;
+    facePart_.resize(nf);
+    for (int t = 0; t < nf; ++t) {
+      const int r = findRoot(parent, faces_[t][0]);
+      if (id[r] < 0) id[r] = next++;
+      facePart_[t] = id[r];
+    }
+  }
+  if (static_cast<int>(facePart_.size()) != nf) {
+    throw std::invalid_argument("BodyCollider: " + std::to_string(facePart_.size()) +
+                                " face parts for " + std::to_string(nf) + " faces");
+  }
+  partCount_ = 1;
+  for (int p : facePart_) {
+    if (p < 0) throw std::invalid_argument("BodyCollider: negative face part");
+    partCount_ = std::max(partCount_, p + 1);
+  }
 }
 
 void BodyCollider::setBodyPositions(const std::vector<Vec3f>& positions) {
@@ -92,7 +190,15 @@ void BodyCollider::bodyAt(float alpha, std::vector<Vec3f>& out) const {
 }
 
 int BodyCollider::contactCount() const {
-  return static_cast<int>(std::count_if(tri_.begin(), tri_.end(), [](int t) { return t >= 0; }));
+  int c = 0;
+  for (std::size_t v = 0; v < contacts_.size(); v += kMaxContacts) c += contacts_[v].tri >= 0;
+  return c;
+}
+
+int BodyCollider::multiContactCount() const {
+  int c = 0;
+  for (std::size_t v = 0; v < contacts_.size(); v += kMaxContacts) c += contacts_[v + 1].tri >= 0;
+  return c;
 }
 
 void BodyCollider::buildGrid() {
@@ -138,6 +244,8 @@ void BodyCollider::buildGrid() {
   triCellHi_.resize(3 * nTri);
   triFrame_.resize(nTri);
   cellStart_.assign(nCells + 1, 0);
+  partLo_.assign(partCount_, Vec3f::Constant(std::numeric_limits<float>::max()));
+  partHi_.assign(partCount_, Vec3f::Constant(-std::numeric_limits<float>::max()));
   auto cellOf = [&](float x, int a) {
     return std::clamp(static_cast<int>((x - gridMin_[a]) * invCell_), 0, dims_[a] - 1);
   };
@@ -154,6 +262,8 @@ void BodyCollider::buildGrid() {
     tf.hi1 = tf.a1.cwiseMax(tf.b1).cwiseMax(tf.c1) - translation_;
     const Vec3f bl = tf.lo0.cwiseMin(tf.lo1);
     const Vec3f bh = tf.hi0.cwiseMax(tf.hi1);
+    partLo_[facePart_[t]] = partLo_[facePart_[t]].cwiseMin(bl);
+    partHi_[facePart_[t]] = partHi_[facePart_[t]].cwiseMax(bh);
     for (int a = 0; a < 3; ++a) {
       triCellLo_[3 * t + a] = cellOf(bl[a], a);
       triCellHi_[3 * t + a] = cellOf(bh[a], a);
@@ -176,6 +286,7 @@ void BodyCollider::buildGrid() {
       e.hi[a] = std::max(tf.hi0[a], tf.hi1[a]);
     }
     e.tri = t;
+    e.partBit = 1u << (facePart_[t] & 31);
     for (int z = triCellLo_[3 * t + 2]; z <= triCellHi_[3 * t + 2]; ++z)
       for (int y = triCellLo_[3 * t + 1]; y <= triCellHi_[3 * t + 1]; ++y)
         for (int x = triCellLo_[3 * t]; x <= triCellHi_[3 * t]; ++x)
@@ -242,30 +353,218 @@ int BodyCollider::search(const Vec3f& p, float alpha, Vec3f& bary, int hint) con
   return best;
 }
 
-void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha) {
-  Vec3f b;
-  const int t = search(x, alpha, b, tri_[v]);
-  tri_[v] = t;
-  if (t < 0) {
-    offset_[v] = x - alpha * translation_;  // where it is in the translating frame
-    return;
+int BodyCollider::walk(int start, const Vec3f& p, float alpha, Vec3f& bary, float& d2) const {
+  const float beta = 1.0f - alpha;
+  auto closest = [&](int t, Vec3f& b) {
+    const TriangleFrame& tf = triFrame_[t];
+    const Vec3f q = closestPointOnTriangle(p, beta * tf.a0 + alpha * tf.a1,
+                                           beta * tf.b0 + alpha * tf.b1,
+                                           beta * tf.c0 + alpha * tf.c1, b);
+    return (q - p).squaredNorm();
+  };
+  int t = start;
+  d2 = closest(t, bary);
+  for (int step = 0; step < kMaxWalkSteps; ++step) {
+    const int zeros = zeroCount(bary);
+    // An interior closest point is a local minimum for a point in front of the face; one
+    // behind it (inside the body) may still be closer to a neighbour.
+    bool behind = false;
+    if (zeros == 0) {
+      const TriangleFrame& tf = triFrame_[t];
+      const Vec3f a = beta * tf.a0 + alpha * tf.a1, b = beta * tf.b0 + alpha * tf.b1,
+                  c = beta * tf.c0 + alpha * tf.c1;
+      behind = (p - a).dot((b - a).cross(c - a)) < 0.0f;
+      if (!behind) break;
+    }
+    int bestT = t;
+    float bestD2 = d2;
+    Vec3f bestB = bary, b;
+    auto tryFace = [&](int u) {
+      if (u < 0 || u == t) return;
+      const float e2 = closest(u, b);
+      if (e2 < bestD2 || (e2 == bestD2 && bestT != t && u < bestT)) bestD2 = e2, bestT = u, bestB = b;
+    };
+    if (behind) {
+      for (int e = 0; e < 3; ++e) tryFace(faceNeighbour_[3 * t + e]);
+    } else if (zeros == 1) {
+      const int k = bary[0] == 0.0f ? 0 : bary[1] == 0.0f ? 1 : 2;  // the edge opposite corner k
+      tryFace(faceNeighbour_[3 * t + (k + 1) % 3]);
+    } else {
+      const int k = bary[0] != 0.0f ? 0 : bary[1] != 0.0f ? 1 : 2;  // at corner k
+      const int j = faces_[t][k];
+      for (int i = vertexFaceStart_[j]; i < vertexFaceStart_[j + 1]; ++i) tryFace(vertexFaces_[i]);
+    }
+    if (bestT == t || !(bestD2 < d2)) break;  // no neighbour strictly closer
+    t = bestT, d2 = bestD2, bary = bestB;
   }
-  bary_[v] = b;
-  const TriangleFrame& tf = triFrame_[t];
-  corners_[v] = {tf.a0, tf.b0, tf.c0, tf.a1, tf.b1, tf.c1};
+  return t;
+}
+
+Vec3f BodyCollider::vertexNormal(int j, const std::vector<Vec3f>& B) const {
+  Vec3f n = Vec3f::Zero();
+  for (int i = vertexFaceStart_[j]; i < vertexFaceStart_[j + 1]; ++i) {
+    const Vec3i& f = faces_[vertexFaces_[i]];
+    const int k = f[0] == j ? 0 : f[1] == j ? 1 : 2;
+    const Vec3f e1 = B[f[(k + 1) % 3]] - B[j], e2 = B[f[(k + 2) % 3]] - B[j];
+    const float l1 = e1.norm(), l2 = e2.norm();
+    if (!(l1 > 0.0f && l2 > 0.0f)) continue;
+    const float angle = std::acos(std::clamp(e1.dot(e2) / (l1 * l2), -1.0f, 1.0f));
+    n += angle * unitNormal(B[f[0]], B[f[1]], B[f[2]]);
+  }
+  return n;
+}
+
+Vec3f BodyCollider::featureNormal(int t, const Vec3f& bary, const std::vector<Vec3f>& B) const {
   const Vec3i& f = faces_[t];
-  const Vec3f p = b[0] * bodyVertex(f[0], alpha) + b[1] * bodyVertex(f[1], alpha) +
-                  b[2] * bodyVertex(f[2], alpha);
+  const Vec3f nf = unitNormal(B[f[0]], B[f[1]], B[f[2]]);
+  const int zeros = zeroCount(bary);
+  Vec3f n;
+  if (zeros == 0) {
+    // A face turned inside out by the skinning (a crushed fold) points against its
+    // neighbours: then the neighbours' normals stand in for it.
+    Vec3f around = Vec3f::Zero();
+    for (int e = 0; e < 3; ++e) {
+      const int u = faceNeighbour_[3 * t + e];
+      if (u >= 0) around += unitNormal(B[faces_[u][0]], B[faces_[u][1]], B[faces_[u][2]]);
+    }
+    n = nf.dot(around) < 0.0f ? around : nf;
+  } else if (zeros == 1) {
+    // The edge's pseudo-normal: the sum of its two faces' normals.
+    const int k = bary[0] == 0.0f ? 0 : bary[1] == 0.0f ? 1 : 2;
+    const int u = faceNeighbour_[3 * t + (k + 1) % 3];
+    n = u >= 0 ? Vec3f(nf + unitNormal(B[faces_[u][0]], B[faces_[u][1]], B[faces_[u][2]])) : nf;
+  } else {
+    const int k = bary[0] != 0.0f ? 0 : bary[1] != 0.0f ? 1 : 2;
+    n = vertexNormal(f[k], B);
+  }
+  const float l = n.norm();
+  return l > 0.0f ? Vec3f(n / l) : nf;
+}
+
+float BodyCollider::sweptBoxDistanceSq(int t, const Vec3f& pm) const {
+  const TriangleFrame& tf = triFrame_[t];
+  const Vec3f lo = tf.lo0.cwiseMin(tf.lo1), hi = tf.hi0.cwiseMax(tf.hi1);
+  return ((lo - pm).cwiseMax(0.0f) + (pm - hi).cwiseMax(0.0f)).squaredNorm();
+}
+
+void BodyCollider::prepareContact(Contact& c) const {
+  const TriangleFrame& tf = triFrame_[c.tri];
+  c.a0 = tf.a0, c.b0 = tf.b0, c.c0 = tf.c0, c.a1 = tf.a1, c.b1 = tf.b1, c.c1 = tf.c1;
+  c.n0 = featureNormal(c.tri, c.bary, prev_);
+  c.n1 = featureNormal(c.tri, c.bary, cur_);
+}
+
+void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha, bool discover) {
+  const float rho = params_.thickness + params_.searchRadius, rho2 = rho * rho;
+  const Vec3f pm = x - alpha * translation_;  // x in the translating frame of the grid
+  Contact* c = &contacts_[static_cast<std::size_t>(v) * kMaxContacts];
+  // Candidates: the walked contacts, then one per part discovered (at most 32 + K).
+  struct Candidate {
+    int tri;
+    Vec3f bary;
+    float d2;
+  };
+  Candidate cand[kMaxContacts + 32];
+  int nc = 0;
+  unsigned have = 0;
+  for (int k = 0; k < kMaxContacts; ++k) {
+    if (c[k].tri < 0) continue;
+    Vec3f b;
+    float d2;
+    const int t = walk(c[k].tri, x, alpha, b, d2);
+    if (sweptBoxDistanceSq(t, pm) > rho2) continue;  // that part moved out of reach
+    bool dup = false;
+    for (int i = 0; i < nc; ++i) dup = dup || cand[i].tri == t;
+    if (dup) continue;
+    cand[nc++] = {t, b, d2};
+    have |= 1u << (facePart_[t] & 31);
+  }
+  // Discovery: parts without a contact whose swept boxes come within rho.
+  unsigned want = 0;
+  if (discover) discovered_[v] = pm;
+  for (int p = 0; discover && p < partCount_; ++p) {
+    if (have & (1u << (p & 31))) continue;
+    const float g2 = ((partLo_[p] - pm).cwiseMax(0.0f) + (pm - partHi_[p]).cwiseMax(0.0f)).squaredNorm();
+    if (g2 <= rho2) want |= 1u << (p & 31);
+  }
+  if (want) {
+    int bestTri[32];
+    float bestD2[32];
+    Vec3f bestB[32];
+    for (int i = 0; i < 32; ++i) bestTri[i] = -1, bestD2[i] = std::numeric_limits<float>::max();
+    const float beta = 1.0f - alpha;
+    int lo[3], hi[3];
+    bool inside = true;
+    for (int a = 0; a < 3; ++a) {
+      const float l = (pm[a] - rho - gridMin_[a]) * invCell_;
+      const float h = (pm[a] + rho - gridMin_[a]) * invCell_;
+      if (h < 0.0f || l >= static_cast<float>(dims_[a])) inside = false;
+      lo[a] = std::max(0, static_cast<int>(l));
+      hi[a] = std::min(dims_[a] - 1, static_cast<int>(h));
+    }
+    for (int z = lo[2]; inside && z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y)
+        for (int xx = lo[0]; xx <= hi[0]; ++xx) {
+          const int cell = (z * dims_[1] + y) * dims_[0] + xx;
+          for (int i = cellStart_[cell]; i < cellStart_[cell + 1]; ++i) {
+            const CellEntry& e = cellEntries_[i];
+            if (!(e.partBit & want)) continue;
+            float g2 = 0.0f;
+            for (int a = 0; a < 3; ++a) {
+              const float g = std::max({e.lo[a] - pm[a], pm[a] - e.hi[a], 0.0f});
+              g2 += g * g;
+            }
+            if (g2 > rho2) continue;
+            const int bit = __builtin_ctz(e.partBit);
+            const TriangleFrame& tf = triFrame_[e.tri];
+            Vec3f b;
+            const float d2 = (closestPointOnTriangle(x, beta * tf.a0 + alpha * tf.a1,
+                                                     beta * tf.b0 + alpha * tf.b1,
+                                                     beta * tf.c0 + alpha * tf.c1, b) - x)
+                                 .squaredNorm();
+            if (d2 < bestD2[bit] || (d2 == bestD2[bit] && e.tri < bestTri[bit]))
+              bestD2[bit] = d2, bestTri[bit] = e.tri, bestB[bit] = b;
+          }
+        }
+    for (int bit = 0; bit < 32; ++bit) {
+      if (bestTri[bit] < 0) continue;
+      Vec3f b;
+      float d2;
+      const int t = walk(bestTri[bit], x, alpha, b, d2);
+      bool dup = false;
+      for (int i = 0; i < nc; ++i) dup = dup || cand[i].tri == t;
+      if (!dup) cand[nc++] = {t, b, d2};
+    }
+  }
+  // The nearest kMaxContacts, nearest first (ties: lower triangle index).
+  std::sort(cand, cand + nc, [](const Candidate& a, const Candidate& b) {
+    return std::tie(a.d2, a.tri) < std::tie(b.d2, b.tri);
+  });
+  for (int k = 0; k < kMaxContacts; ++k) {
+    if (k < nc) {
+      c[k].tri = cand[k].tri;
+      c[k].bary = cand[k].bary;
+      prepareContact(c[k]);
+    } else {
+      c[k].tri = -1;
+    }
+  }
+  if (c[0].tri < 0) return;
+  const Vec3f& b = c[0].bary;
+  const float beta = 1.0f - alpha;
+  const Vec3f p = b[0] * (beta * c[0].a0 + alpha * c[0].a1) + b[1] * (beta * c[0].b0 + alpha * c[0].b1) +
+                  b[2] * (beta * c[0].c0 + alpha * c[0].c1);
   offset_[v] = x - p;
 }
 
 void BodyCollider::beginFrame(ClothSolver& s) {
   const int n = s.vertexCount();
-  tri_.resize(n, -1);  // last frame's triangles stay as search hints
-  bary_.resize(n);
+  contacts_.resize(static_cast<std::size_t>(n) * kMaxContacts);  // last frame's stay as starts
   offset_.resize(n);
-  corners_.resize(n);
+  discovered_.resize(n);
   researched_.assign(n, 0);
+  rewalked_.assign(n, 0);
+  pinched_.assign(n, 0);
   buildGrid();
   const std::vector<Vec4f>& x = s.state().x;
   tbb::parallel_for(tbb::blocked_range<int>(0, n, 256), [&](const tbb::blocked_range<int>& r) {
@@ -278,6 +577,7 @@ void BodyCollider::afterStep(ClothSolver& s, int step) {
   const float invFrame =
       1.0f / (static_cast<float>(s.params().stepsPerFrame) * s.params().dt);
   const float thick = params_.thickness, r2 = params_.searchRadius * params_.searchRadius;
+  const float s2 = params_.slideRadius * params_.slideRadius;
   const float mu = params_.friction;
   std::vector<Vec4f>& X = s.state().x;
   std::vector<Vec4f>& V = s.state().v;
@@ -286,45 +586,57 @@ void BodyCollider::afterStep(ClothSolver& s, int step) {
     for (int v = r.begin(); v < r.end(); ++v) {
       if (s.isPinned(v)) continue;
       Vec3f x = toVec3(X[v]);
-      if (tri_[v] < 0) {
-        if ((x - alpha * translation_ - offset_[v]).squaredNorm() <= r2) continue;
+      const Contact* c = &contacts_[static_cast<std::size_t>(v) * kMaxContacts];
+      auto pointAt = [&](const Contact& k) {
+        return Vec3f(k.bary[0] * (beta * k.a0 + alpha * k.a1) + k.bary[1] * (beta * k.b0 + alpha * k.b1) +
+                     k.bary[2] * (beta * k.c0 + alpha * k.c1));
+      };
+      if ((x - alpha * translation_ - discovered_[v]).squaredNorm() > r2) {
         searchVertex(v, x, alpha);
         ++researched_[v];
-        if (tri_[v] < 0) continue;
+      } else if (c[0].tri >= 0 && (x - pointAt(c[0]) - offset_[v]).squaredNorm() > s2) {
+        searchVertex(v, x, alpha, /*discover=*/false);
+        ++rewalked_[v];
       }
-      // The cached contact at alpha (the same arithmetic as bodyVertex, from the copies).
-      const ContactCorners* k = &corners_[v];
-      Vec3f A = beta * k->a0 + alpha * k->a1, B = beta * k->b0 + alpha * k->b1,
-            C = beta * k->c0 + alpha * k->c1;
-      Vec3f p = bary_[v][0] * A + bary_[v][1] * B + bary_[v][2] * C;
-      if ((x - p - offset_[v]).squaredNorm() > r2) {
-        searchVertex(v, x, alpha);
-        ++researched_[v];
-        if (tri_[v] < 0) continue;
-        k = &corners_[v];  // the new triangle's point and plane
-        A = beta * k->a0 + alpha * k->a1, B = beta * k->b0 + alpha * k->b1,
-        C = beta * k->c0 + alpha * k->c1;
-        p = bary_[v][0] * A + bary_[v][1] * B + bary_[v][2] * C;
+      if (c[0].tri < 0) continue;
+      // Every contact's plane at alpha; the deepest acts first.
+      Vec3f p[kMaxContacts], nrm[kMaxContacts];
+      float d[kMaxContacts];
+      int order[kMaxContacts], m = 0;
+      for (int k = 0; k < kMaxContacts && c[k].tri >= 0; ++k) {
+        p[k] = pointAt(c[k]);
+        nrm[k] = beta * c[k].n0 + alpha * c[k].n1;
+        const float len = nrm[k].norm();
+        if (!(len > 0.0f)) continue;
+        nrm[k] /= len;
+        d[k] = (x - p[k]).dot(nrm[k]);
+        order[m++] = k;
       }
-      Vec3f nrm = (B - A).cross(C - A);
-      const float len = nrm.norm();
-      if (!(len > 0.0f)) continue;
-      nrm /= len;
-      const float d = (x - p).dot(nrm);
-      if (d >= thick) continue;
-      x += (thick - d) * nrm;
+      if (m == 2 && d[order[1]] < d[order[0]]) std::swap(order[0], order[1]);
+      if (m == 0 || d[order[0]] >= thick) continue;
+      Vec3f vel = toVec3(V[v]);
+      for (int i = 0; i < m; ++i) {
+        const int k = order[i];
+        const float dk = (x - p[k]).dot(nrm[k]);
+        if (dk >= thick) continue;
+        x += (thick - dk) * nrm[k];
+        const Vec3f& q = c[k].bary;
+        const Vec3f vBody = (q[0] * (c[k].a1 - c[k].a0) + q[1] * (c[k].b1 - c[k].b0) +
+                             q[2] * (c[k].c1 - c[k].c0)) *
+                            invFrame;
+        const Vec3f u = vel - vBody;
+        const float un = u.dot(nrm[k]);
+        if (un >= 0.0f) continue;
+        Vec3f ut = u - un * nrm[k];
+        const float utLen = ut.norm();
+        if (utLen > 0.0f) ut *= std::max(0.0f, 1.0f - mu * (-un) / utLen);
+        vel = vBody + ut;
+      }
+      // Squeezed between two parts closer than twice the thickness: the later projection
+      // undid the first.
+      if (m == 2 && (x - p[order[0]]).dot(nrm[order[0]]) < thick - 1e-4f) ++pinched_[v];
       X[v] = toVec4(x);
-      const Vec3f& q = bary_[v];
-      const Vec3f vBody =
-          (q[0] * (k->a1 - k->a0) + q[1] * (k->b1 - k->b0) + q[2] * (k->c1 - k->c0)) * invFrame;
-      const Vec3f vel = toVec3(V[v]);
-      const Vec3f u = vel - vBody;
-      const float un = u.dot(nrm);
-      if (un >= 0.0f) continue;
-      Vec3f ut = u - un * nrm;
-      const float utLen = ut.norm();
-      if (utLen > 0.0f) ut *= std::max(0.0f, 1.0f - mu * (-un) / utLen);
-      V[v] = toVec4(vBody + ut);
+      V[v] = toVec4(vel);
     }
   }, tbb::static_partitioner());
 }
@@ -332,6 +644,18 @@ void BodyCollider::afterStep(ClothSolver& s, int step) {
 long BodyCollider::researchesLastFrame() const {
   long sum = 0;
   for (int r : researched_) sum += r;
+  return sum;
+}
+
+long BodyCollider::rewalksLastFrame() const {
+  long sum = 0;
+  for (int r : rewalked_) sum += r;
+  return sum;
+}
+
+long BodyCollider::pinchedLastFrame() const {
+  long sum = 0;
+  for (int r : pinched_) sum += r;
   return sum;
 }
 

@@ -5,35 +5,54 @@
 /// to design garments", Sec. 3-4: a vertex behind the obstacle is put back on its surface
 /// and its normal velocity is removed): a ClothHooks implementation (ClothHooks.h).
 ///
-/// The body is a triangle mesh whose vertices move linearly from the previous frame B0 to
-/// the current one B1 across the solver's steps: at step s, B(alpha) = (1 - alpha) B0 +
-/// alpha B1 with alpha = solver.bodyAlpha(s).
+/// The body is a closed triangle mesh whose vertices move linearly from the previous frame
+/// B0 to the current one B1 across the solver's steps: at step s, B(alpha) = (1 - alpha) B0
+/// + alpha B1 with alpha = solver.bodyAlpha(s). Its faces belong to parts (for the default
+/// body: trunk, two arms, two legs; bodyCollisionParts): a cloth vertex keeps one contact
+/// per part that can reach it, so a limb closing on the cloth from the other side (an arm
+/// onto the torso, a thigh onto the other) is seen as well as the part it rests on.
 ///
-/// Once per frame (beginFrame) every cloth vertex x searches its closest body point within
-/// the cutoff R = searchRadius + thickness + max_j |B1_j - B0_j - T| (T the body's mean
-/// displacement over the frame, so a walking body's translation does not count; a uniform grid of cells
-/// of about searchRadius over the triangles' boxes swept over the frame; last frame's
-/// triangle, tried first, keeps the visited region to a few cells) and caches the
-/// triangle t and the barycentric coordinates (b0, b1, b2) of that point. In each step the contact plane moves with the
-/// interpolated body:
+/// Contacts (up to kMaxContacts per cloth vertex). A contact is a body triangle t and the
+/// barycentric coordinates (b0, b1, b2) of the point closest to the cloth vertex x, found
+/// by a walk: start at the contact's last triangle, take the closest point on it, and while
+/// that point lies on an edge or a vertex move to the neighbouring face (across the edge,
+/// or around the vertex) that is closer; stop at a face whose closest point is interior
+/// (for a point behind that face, inside the body, only once no edge neighbour is closer)
+/// or when no neighbour is closer (a local minimum of the distance on the surface; face
+/// adjacency is built once). Its normal is the face normal where the point is interior,
+/// else the angle-weighted pseudo-normal of the edge or vertex (Baerentzen and Aanaes 2005),
+/// so that neighbouring faces do not fight over a vertex on a ridge; a face turned inside
+/// out by linear blend skinning (its normal against its corners' vertex normals) uses the
+/// interpolated vertex normals instead. The normal is taken at the frame's start and end
+/// and interpolated in between. In each step the contact moves with the body:
 ///
-///   p(alpha) = sum_k b_k B_tk(alpha),   n(alpha) = normalize((B_t1 - B_t0) x (B_t2 - B_t0))
-///   d = (x - p) . n;   if d < thickness:  x += (thickness - d) n,
-///   u = v - v_body (v_body = (p(1) - p(0)) / frame time);  u_n = u . n;  if u_n < 0:
-///   v -= u_n n  and the tangential part u_t shrinks by mu |u_n| (Coulomb, Bridson et al.
-///   2002 Sec. 7.2), never reversing.
+///   p(alpha) = sum_k b_k B_tk(alpha),  n(alpha) = normalize((1 - alpha) n(0) + alpha n(1))
+///   d = (x - p) . n  for every contact; the deepest one acts:  if d < thickness:
+///   x += (thickness - d) n,  u = v - v_body (v_body = (p(1) - p(0)) / frame time),
+///   u_n = u . n;  if u_n < 0:  v -= u_n n and the tangential part u_t shrinks by mu |u_n|
+///   (Coulomb, Bridson et al. 2002 Sec. 7.2), never reversing;
 ///
-/// A vertex searches again in a step when it moved more than searchRadius relative to its
-/// cached contact point since the last search (or, without a contact, more than
-/// searchRadius relative to the frame translating with T: the cutoff then guarantees the
-/// body cannot reach it in the frame).
+/// then a second contact still closer than the thickness is projected likewise (a vertex
+/// pinched between two parts; where they are closer than twice the thickness both cannot
+/// hold and the vertex is counted in pinchedLastFrame()).
 ///
-/// Why a uniform grid and no CGAL AABB tree: the triangles move every frame, so the
-/// structure is cellEntries_), rebuilt per frame. a counting-sort grid is O(n) to build into arrays whose
-/// capacity is kept, and the queries only need the fixed cutoff R.
+/// Discovery. Once per frame (beginFrame) every contact walks from its last triangle; the
+/// parts without a contact are tested against the vertex: a uniform grid (cells of about
+/// searchRadius) holds every triangle's box swept over the frame, in the frame translating
+/// with the body's mean displacement T (so a walking body's common motion does not
+/// inflate the boxes); per part, one box of its swept boxes screens the grid query. A part
+/// becomes a contact when one of its swept boxes comes within rho = thickness +
+/// searchRadius of the vertex (its closest triangle among those, then walked), and stops
+/// being one when its walked triangle's swept box is farther than rho. A vertex searches
+/// again (walk and discovery) in a step when it moved more than searchRadius in the
+/// translating frame since the last discovery: until then no triangle of a part it has no
+/// contact with can come within the thickness. Its contacts walk again (no discovery) when
+/// it slid more than slideRadius relative to its nearest contact point: a contact's plane
+/// stands for the curved body only near its point.
 ///
-/// Every vertex is handled independently (TBB over vertices, no shared writes), so the
-/// result does not depend on the thread count. No allocation in a step.
+/// search() keeps the exact closest triangle within a cutoff (grid query, for tests and
+/// tools). Every vertex is handled independently (TBB over vertices, no shared writes), so
+/// the result does not depend on the thread count. No allocation in a step.
 
 #include <vector>
 
@@ -42,14 +61,15 @@
 
 namespace simulcap {
 
+class BodyModel;
 class ClothSolver;
-
 class Config;
 
 /// @brief Constants of the body collision ("cloth.collision" in the config).
 struct BodyCollisionParams {
   float thickness = 0.004f;     ///< the cloth is kept this far outside the body, m
-  float searchRadius = 0.02f;   ///< re-search after moving this far since the search, m
+  float searchRadius = 0.02f;   ///< discover parts again after moving this far, m
+  float slideRadius = 0.005f;   ///< walk a contact again after sliding this far on it, m
   float friction = 0.3f;        ///< Coulomb coefficient mu on the relative velocity
 
   /// @brief Reads "cloth.collision"; out-of-range values throw UsageError naming the key.
@@ -57,17 +77,29 @@ struct BodyCollisionParams {
 };
 
 /// @brief Closest point on triangle (a, b, c) to @p p (Ericson 2005, "Real-Time Collision
-/// Detection" Sec. 5.1.5); writes the barycentric coordinates of the point to @p bary.
+/// Detection" Sec. 5.1.5); writes the barycentric coordinates of the point to @p bary
+/// (exactly 0 for the corners the point is not influenced by: on an edge one, at a corner
+/// two).
 Vec3f closestPointOnTriangle(const Vec3f& p, const Vec3f& a, const Vec3f& b, const Vec3f& c,
                              Vec3f& bary);
 
+/// @brief Collision parts of a body model's faces: 0 trunk (head, neck, torso, pelvis),
+/// 1 left arm, 2 right arm, 3 left leg, 4 right leg, by the part label of each face's first
+/// vertex. Joints within a limb (elbow, knee) are not told apart.
+std::vector<int> bodyCollisionParts(const BodyModel& body);
+
 class BodyCollider {
  public:
+  /// Contacts kept per cloth vertex (one per part): enough for a vertex between two parts.
+  static constexpr int kMaxContacts = 2;
+
   /// @brief A body with @p faces (counter-clockwise seen from outside, closed) at
   /// @p positions, which are both the previous and the current frame until
-  /// setBodyPositions. Throws std::invalid_argument on an out-of-range index.
+  /// setBodyPositions. @p faceParts gives each face's part (ids >= 0; parts whose ids are
+  /// equal mod 32 are screened together); empty = the connected components of the faces.
+  /// Throws std::invalid_argument on an out-of-range index or a wrong-sized part list.
   BodyCollider(std::vector<Vec3i> faces, const std::vector<Vec3f>& positions,
-               BodyCollisionParams params = {});
+               BodyCollisionParams params = {}, std::vector<int> faceParts = {});
 
   /// @brief The body of the next frame: the current positions become the previous ones
   /// and @p positions (same size) the current ones. Call before solver.advanceFrame.
@@ -77,22 +109,38 @@ class BodyCollider {
   const BodyCollisionParams& params() const { return params_; }
   /// @brief Body vertices at interpolation factor @p alpha into a caller's array.
   void bodyAt(float alpha, std::vector<Vec3f>& out) const;
+  /// @brief Each face's part.
+  const std::vector<int>& faceParts() const { return facePart_; }
 
   // --- ClothHooks -------------------------------------------------------------------
-  /// @brief Builds the grid over the frame's swept triangles and searches every vertex.
+  /// @brief Builds the grid over the frame's swept triangles, walks every contact and
+  /// discovers the parts within reach.
   void beginFrame(ClothSolver& s);
   /// @brief Nothing (F_m is not touched).
   void beforeStep(ClothSolver&, int) {}
-  /// @brief Moves the contact planes to bodyAlpha(step), re-searches vertices that left
+  /// @brief Moves the contacts to bodyAlpha(step), searches again for vertices that left
   /// their neighbourhood, projects penetrating vertices out and fixes their velocity.
   void afterStep(ClothSolver& s, int step);
   /// @brief Nothing.
   void endFrame(ClothSolver&) {}
 
-  /// @brief Vertices that searched again during the last frame (diagnostics).
+  /// @brief Vertex re-searches (walk and discovery) during the last frame's steps.
   long researchesLastFrame() const;
-  /// @brief Vertices with a cached contact now.
+  /// @brief Contact walks without discovery (a vertex slid on its contact) in the last frame.
+  long rewalksLastFrame() const;
+  /// @brief Vertex-steps of the last frame where a vertex could not be kept the thickness
+  /// away from two contacts at once (parts closer than twice the thickness).
+  long pinchedLastFrame() const;
+  /// @brief Vertices with at least one contact now.
   int contactCount() const;
+  /// @brief Vertices with two or more contacts now.
+  int multiContactCount() const;
+  /// @brief Triangle of cloth vertex @p v's contact @p k (nearest first), -1 if none.
+  int contactTriangle(int v, int k) const { return contacts_[static_cast<std::size_t>(v) * kMaxContacts + k].tri; }
+  /// @brief Barycentrics of that contact's point.
+  Vec3f contactBary(int v, int k) const { return contacts_[static_cast<std::size_t>(v) * kMaxContacts + k].bary; }
+  /// @brief Contact normal of that contact at the frame's end.
+  Vec3f contactNormal(int v, int k) const { return contacts_[static_cast<std::size_t>(v) * kMaxContacts + k].n1; }
 
   /// @brief Builds this frame's search grid (beginFrame does; for tests and tools).
   void buildGrid();
@@ -101,16 +149,45 @@ class BodyCollider {
   /// index). @p hint (a triangle or -1) is tried first: it only speeds the search up (its
   /// distance bounds the others'), never changes the result.
   int search(const Vec3f& p, float alpha, Vec3f& bary, int hint = -1) const;
+  /// @brief From triangle @p start, the walk described above with the body at @p alpha:
+  /// the face where it stops, the barycentrics of its closest point in @p bary and its
+  /// squared distance in @p d2.
+  int walk(int start, const Vec3f& p, float alpha, Vec3f& bary, float& d2) const;
   /// @brief The frame's search cutoff (valid after buildGrid).
   float cutoff() const { return cutoff_; }
 
  private:
+  /// A cloth vertex's contact: triangle, barycentrics of the closest point, the triangle's
+  /// corners at the frame start and end (copied at the search, so that every step reads
+  /// them in sequence), the contact normal at both ends.
+  struct Contact {
+    int tri = -1;
+    Vec3f bary;
+    Vec3f a0, b0, c0, a1, b1, c1;
+    Vec3f n0, n1;
+  };
+
   Vec3f bodyVertex(int j, float alpha) const {
     return (1.0f - alpha) * prev_[j] + alpha * cur_[j];
   }
-  void searchVertex(int v, const Vec3f& x, float alpha);
+  /// Walks the vertex's contacts and, with @p discover, looks for the parts without one;
+  /// caches corners and normals and sets the anchors (the search of one vertex at @p alpha).
+  void searchVertex(int v, const Vec3f& x, float alpha, bool discover = true);
+  /// Fills @p c (corners and normal) for triangle c.tri and its barycentrics.
+  void prepareContact(Contact& c) const;
+  /// Unit contact normal of the closest feature of @p tri at barycentrics @p bary on body
+  /// positions @p B (see the file comment).
+  Vec3f featureNormal(int tri, const Vec3f& bary, const std::vector<Vec3f>& B) const;
+  /// Angle-weighted vertex normal (unnormalised) of body vertex @p j on positions @p B.
+  Vec3f vertexNormal(int j, const std::vector<Vec3f>& B) const;
+  /// Squared distance from @p pm (translating frame) to triangle @p t's swept box.
+  float sweptBoxDistanceSq(int t, const Vec3f& pm) const;
 
   std::vector<Vec3i> faces_;
+  std::vector<int> facePart_;
+  std::vector<int> faceNeighbour_;            ///< 3 per face: across edge (f[e], f[e+1])
+  std::vector<int> vertexFaceStart_, vertexFaces_;  ///< faces around each body vertex (CSR)
+  int partCount_ = 1;
   std::vector<Vec3f> prev_, cur_;
   BodyCollisionParams params_;
   float cutoff_ = 0.0f;
@@ -126,6 +203,7 @@ class BodyCollider {
   struct CellEntry {
     float lo[3], hi[3];
     int tri;
+    unsigned partBit;  ///< 1 << (part mod 32)
   };
   /// Per triangle, contiguous: corners at the frame start and end, and its box at the end
   /// (the box at alpha lies within the interpolation of the two boxes).
@@ -135,20 +213,17 @@ class BodyCollider {
   };
   std::vector<CellEntry> cellEntries_;
   std::vector<TriangleFrame> triFrame_;
+  std::vector<Vec3f> partLo_, partHi_;  ///< per part, the box of its swept boxes
   Vec3f translation_ = Vec3f::Zero();  ///< the body's mean displacement over the frame
   std::vector<int> fillCursor_;
 
-  // Per cloth vertex cache.
-  std::vector<int> tri_;          ///< cached body triangle, -1 none
-  std::vector<Vec3f> bary_;       ///< barycentric coordinates of the contact point
-  std::vector<Vec3f> offset_;     ///< x - p at the search (x alone without contact)
-  std::vector<int> researched_;   ///< per vertex, re-searches in this frame
-  /// Per vertex, the cached triangle's corners at the frame start and end (copied at the
-  /// search), so that every step reads them in sequence instead of from the body arrays.
-  struct ContactCorners {
-    Vec3f a0, b0, c0, a1, b1, c1;
-  };
-  std::vector<ContactCorners> corners_;
+  // Per cloth vertex.
+  std::vector<Contact> contacts_;  ///< kMaxContacts per vertex, nearest first, tri -1 = none
+  std::vector<Vec3f> offset_;      ///< x - p of the nearest contact at its last walk
+  std::vector<Vec3f> discovered_;  ///< x - alpha T at the last discovery
+  std::vector<int> researched_;    ///< per vertex, re-searches in this frame
+  std::vector<int> rewalked_;      ///< per vertex, contact walks without discovery
+  std::vector<int> pinched_;       ///< per vertex, pinched steps in this frame
 };
 
 }  // namespace simulcap

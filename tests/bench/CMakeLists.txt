@@ -6,6 +6,7 @@ file(GLOB SIMULCAP_BENCH_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
 foreach(src ${SIMULCAP_BENCH_SRC})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   target_link_libraries(${name} PRIVATE simulcap_options simulcap_render simulcap_camera simulcap_body
                         simulcap_cloth simulcap_mesh benchmark::benchmark TBB::tbb)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)

@@ -71,6 +71,7 @@ BENCHMARK(BM_ClothFrame_TShirtTrousers_DefaultBodyWalk)
     ->Arg(1)
     ->Arg(2)
     ->ArgName("threads")
+    ->Iterations(bench::kWalkFramesThereAndBack)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -3,6 +3,8 @@ file(GLOB SIMULCAP_CLOTH_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tes
 foreach(src ${SIMULCAP_CLOTH_TESTS})
   get_filename_component(name ${src} NAME_WE)
   simulcap_test(${name} SOURCES ${src} DEPS simulcap_cloth TBB::tbb)
+  target_compile_definitions(${name} PRIVATE
+    SIMULCAP_CMU_DIR="${PROJECT_SOURCE_DIR}/datasets/body/cmu")
 endforeach()
 # test_garments writes its picture with the io module.
 target_link_libraries(test_garments PRIVATE simulcap_io)

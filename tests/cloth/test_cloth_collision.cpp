@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <random>
 #include <string>
 
 #include "cloth/BodyCollision.h"
@@ -256,6 +257,124 @@ TEST(BodyCollision, LargeSheetOnAFineSphereStaysOutside) {
   EXPECT_EQ(inside, 0);
   EXPECT_GT(onCap, 50);
   EXPECT_NEAR(s.position(35 * 71 + 35).z(), r + body.params().thickness, 0.003f);
+}
+
+/// Distance of @p p from the surface of the capsule of radius @p r around the segment
+/// (-len/2, 0, 0)-(len/2, 0, 0) moved by @p c (negative inside).
+float capsuleDistance(const Vec3f& p, const Vec3f& c, float r, float len) {
+  const Vec3f q = p - c;
+  const float x = std::clamp(q.x(), -0.5f * len, 0.5f * len);
+  return (q - Vec3f(x, 0, 0)).norm() - r;
+}
+
+TEST(BodyCollision, TwoPartsClosingOnASheetFromBothSidesKeepItBetweenThem) {
+  // A sheet resting on a capsule while a second one (two parts: the mesh's two connected
+  // components) closes on it from above at 3.3 cm per frame and stops with a 12 mm gap
+  // between their surfaces: the sheet must end in the gap, at least the thickness from
+  // both (12 mm > 2 x 4 mm), in every frame. A collider that caches one triangle per
+  // vertex (the part the sheet rests on) lets the other capsule pass through.
+  const float r = 0.05f, len = 0.3f, gap = 0.012f;
+  const TriMesh one = makeCapsuleX(r, len);
+  TriMesh both = one;
+  appendMesh(both, one);
+  const int nCap = static_cast<int>(one.vertices.size());
+  const ClothParams p = materialParams("middle");
+  ClothSolver s(ClothModel::fromMesh(makeClothGrid(15, 10, 0.02f, Vec3f(-0.15f, -0.1f, 0.0f)),
+                                     p.arealDensity()),
+                p);
+  const float start = r + 0.1f, stop = r + 0.5f * gap;
+  auto place = [&](float lowZ, float highZ) {
+    std::vector<Vec3f> x = both.vertices;
+    for (int j = 0; j < nCap; ++j) x[j] = one.vertices[j] + Vec3f(0, 0, -lowZ);
+    for (int j = 0; j < nCap; ++j) x[nCap + j] = one.vertices[j] + Vec3f(0, 0, highZ);
+    return x;
+  };
+  BodyCollider body(both.faces, place(stop, start));
+  EXPECT_EQ(*std::max_element(body.faceParts().begin(), body.faceParts().end()), 1);
+  const float thick = body.params().thickness;
+  int inside = 0, tooClose = 0, checked = 0;
+  for (int frame = 0; frame < 25; ++frame) {
+    const float z = std::max(stop, start - 0.033f * std::max(0, frame - 4));  // lands first
+    body.setBodyPositions(place(stop, z));
+    s.advanceFrame(body);
+    for (int i = 0; i < s.vertexCount(); ++i) {
+      const Vec3f x = s.position(i);
+      ASSERT_TRUE(x.allFinite());
+      const float dl = capsuleDistance(x, Vec3f(0, 0, -stop), r, len);
+      const float dh = capsuleDistance(x, Vec3f(0, 0, z), r, len);
+      inside += (dl < 0.0f || dh < 0.0f) ? 1 : 0;
+      if (std::abs(x.x()) < 0.5f * len && std::abs(x.y()) < 0.3f * r) {
+        ++checked;  // a vertex in the gap: the thickness from both (discretisation aside)
+        tooClose += (dl < 0.75f * thick || dh < 0.75f * thick) ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_EQ(inside, 0);
+  EXPECT_EQ(tooClose, 0);
+  EXPECT_GT(checked, 100);
+  EXPECT_GT(body.multiContactCount(), 10);  // vertices in the gap see both capsules
+  EXPECT_EQ(body.pinchedLastFrame(), 0);
+}
+
+TEST(BodyCollision, WalkReachesTheClosestTriangleOfAConvexBody) {
+  // On a convex body every local minimum of the distance is the global one: the walk from
+  // any face must end where a brute-force search does (same distance), at any alpha.
+  const TriMesh s0 = makeUvSphere(Vec3f(0, 0, 0), 0.3f, 40, 60);
+  std::vector<Vec3f> s1 = s0.vertices;
+  for (Vec3f& v : s1) v += Vec3f(0.03f, 0.02f, 0.0f);
+  BodyCollider c(s0.faces, s0.vertices);
+  c.setBodyPositions(s1);
+  c.buildGrid();
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<float> u(-0.45f, 0.45f);
+  const int nf = static_cast<int>(s0.faces.size());
+  int steps = 0;
+  for (int k = 0; k < 500; ++k) {
+    const Vec3f p(u(rng), u(rng), u(rng));
+    const float alpha = 0.25f * (k % 5);
+    Vec3f bary;
+    float d2 = 0.0f;
+    const int start = (k * 7919) % nf;
+    const int t = c.walk(start, p, alpha, bary, d2);
+    float best = 1e30f;
+    for (int f = 0; f < nf; ++f) {
+      const Vec3i& F = s0.faces[f];
+      auto at = [&](int j) { return (1.0f - alpha) * s0.vertices[j] + alpha * s1[j]; };
+      Vec3f b;
+      best = std::min(best, (closestPointOnTriangle(p, at(F[0]), at(F[1]), at(F[2]), b) - p).squaredNorm());
+    }
+    EXPECT_NEAR(std::sqrt(d2), std::sqrt(best), 1e-5f) << "query " << k;
+    steps += t != start;
+  }
+  EXPECT_GT(steps, 400);  // the walks did walk
+}
+
+TEST(BodyCollision, AVertexAtARidgeIsPushedAlongTheEdgesPseudoNormal) {
+  // A cube; one cloth vertex 1 mm outside an edge along the bisector of its two faces and
+  // moving into it: its closest feature is the edge, so it is pushed out along the edge's
+  // pseudo-normal (the normalised sum of the two face normals) to the thickness, not
+  // along one face's normal (the faces would then take turns pushing it sideways).
+  TriMesh cube;
+  cube.vertices = {Vec3f(-1, -1, -1), Vec3f(1, -1, -1), Vec3f(1, 1, -1), Vec3f(-1, 1, -1),
+                   Vec3f(-1, -1, 1),  Vec3f(1, -1, 1),  Vec3f(1, 1, 1),  Vec3f(-1, 1, 1)};
+  for (Vec3f& v : cube.vertices) v *= 0.1f;
+  cube.faces = {Vec3i(0, 2, 1), Vec3i(0, 3, 2), Vec3i(4, 5, 6), Vec3i(4, 6, 7),
+                Vec3i(0, 1, 5), Vec3i(0, 5, 4), Vec3i(2, 3, 7), Vec3i(2, 7, 6),
+                Vec3i(1, 2, 6), Vec3i(1, 6, 5), Vec3i(0, 4, 7), Vec3i(0, 7, 3)};
+  ClothParams p = materialParams("middle");
+  p.gravity = 0.0f;
+  p.damping = 0.0f;
+  const Vec3f bisector = Vec3f(1, 0, 1).normalized();  // the edge x = z = 0.1
+  const Vec3f onEdge(0.1f, 0.03f, 0.1f);
+  ClothSolver s(ClothModel::fromElements({onEdge + 0.001f * bisector}, {p.vertexMassKg}, {}, {}), p);
+  s.setVelocity(0, -0.1f * bisector);
+  BodyCollider body(cube.faces, cube.vertices);
+  s.advanceFrame(body);
+  const Vec3f x = s.position(0);
+  const float thick = body.params().thickness;
+  EXPECT_NEAR((x - onEdge).dot(bisector), thick, 1e-5f);
+  EXPECT_LT((x - onEdge - (x - onEdge).dot(bisector) * bisector).norm(), 1e-5f);
+  EXPECT_NEAR(s.velocity(0).dot(bisector), 0.0f, 1e-6f);  // the inward velocity removed
 }
 
 TEST(ClothCcd, CubicRootsInTheUnitIntervalInOrder) {

@@ -132,7 +132,7 @@ TEST(GarmentDressing, ShirtAndTrousersSettleOnAStrideWithoutPenetration) {
   ClothParams params;
   ClothSolver solver(ClothModel::fromMesh(both, params.arealDensity()), params);
   solver.setGravityDirection(Vec3f(0, -1, 0));
-  BodyCollider collider(body.faces, body.vertices);
+  BodyCollider collider(body.faces, body.vertices, BodyCollisionParams{}, bodyCollisionParts(f.body));
   DressingParams dressing;
   dressing.settleFrames = 10;
   ASSERT_NO_THROW(dressAndSettle(solver, collider, body, posed(b, pose), dressing));

@@ -18,6 +18,10 @@
 
 namespace simulcap::bench {
 
+/// Frames one benchmark run simulates: the 86 frames of the walk at 30 fps forward and back
+/// once (a fixed count, so that two runs time the same frames and compare).
+inline constexpr int kWalkFramesThereAndBack = 170;
+
 struct GarmentWalkScene {
   BodyModel body;
   TriMesh garments;                            ///< T-shirt + trousers, rest pose
@@ -70,7 +74,8 @@ inline DressedWalk dressedWalk(const GarmentWalkScene& sc) {
   DressedWalk d{ClothSolver(ClothModel::fromMesh(sc.garments, params.arealDensity(),
                                                  "shirt+trousers"),
                             params),
-                BodyCollider(sc.body.faces, sc.bodyFrames[0])};
+                BodyCollider(sc.body.faces, sc.bodyFrames[0], BodyCollisionParams{},
+                             bodyCollisionParts(sc.body))};
   d.solver.setGravityDirection(Vec3f(0, -1, 0));  // the body frame is y up, floor at y = 0
   TriMesh firstBody;
   firstBody.vertices = sc.bodyFrames[0];
