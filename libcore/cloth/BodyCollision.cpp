@@ -182,6 +182,9 @@ void BodyCollider::setBodyPositions(const std::vector<Vec3f>& positions) {
   }
   prev_.swap(cur_);
   cur_ = positions;  // same size: reuses the capacity
+  faceNormal0_.swap(faceNormal1_);  // the previous end's normals are this start's
+  normals0Valid_ = normals1Valid_;
+  normals1Valid_ = false;
 }
 
 void BodyCollider::bodyAt(float alpha, std::vector<Vec3f>& out) const {
@@ -191,14 +194,25 @@ void BodyCollider::bodyAt(float alpha, std::vector<Vec3f>& out) const {
 
 int BodyCollider::contactCount() const {
   int c = 0;
-  for (std::size_t v = 0; v < contacts_.size(); v += kMaxContacts) c += contacts_[v].tri >= 0;
+  for (int v = 0; v < vertices_; ++v) c += contactTri_[slot(v, 0)] >= 0;
   return c;
 }
 
 int BodyCollider::multiContactCount() const {
   int c = 0;
-  for (std::size_t v = 0; v < contacts_.size(); v += kMaxContacts) c += contacts_[v + 1].tri >= 0;
+  for (int v = 0; v < vertices_; ++v) c += contactTri_[slot(v, 1)] >= 0;
   return c;
+}
+
+void BodyCollider::computeFaceNormals(const std::vector<Vec3f>& B, std::vector<Vec3f>& N) const {
+  N.resize(faces_.size());
+  const int nf = static_cast<int>(faces_.size());
+  tbb::parallel_for(tbb::blocked_range<int>(0, nf, 2048), [&](const tbb::blocked_range<int>& r) {
+    for (int t = r.begin(); t < r.end(); ++t) {
+      const Vec3i& f = faces_[t];
+      N[t] = unitNormal(B[f[0]], B[f[1]], B[f[2]]);
+    }
+  });
 }
 
 void BodyCollider::buildGrid() {
@@ -400,7 +414,8 @@ int BodyCollider::walk(int start, const Vec3f& p, float alpha, Vec3f& bary, floa
   return t;
 }
 
-Vec3f BodyCollider::vertexNormal(int j, const std::vector<Vec3f>& B) const {
+Vec3f BodyCollider::vertexNormal(int j, const std::vector<Vec3f>& B,
+                                 const std::vector<Vec3f>& N) const {
   Vec3f n = Vec3f::Zero();
   for (int i = vertexFaceStart_[j]; i < vertexFaceStart_[j + 1]; ++i) {
     const Vec3i& f = faces_[vertexFaces_[i]];
@@ -409,14 +424,15 @@ Vec3f BodyCollider::vertexNormal(int j, const std::vector<Vec3f>& B) const {
     const float l1 = e1.norm(), l2 = e2.norm();
     if (!(l1 > 0.0f && l2 > 0.0f)) continue;
     const float angle = std::acos(std::clamp(e1.dot(e2) / (l1 * l2), -1.0f, 1.0f));
-    n += angle * unitNormal(B[f[0]], B[f[1]], B[f[2]]);
+    n += angle * N[vertexFaces_[i]];
   }
   return n;
 }
 
-Vec3f BodyCollider::featureNormal(int t, const Vec3f& bary, const std::vector<Vec3f>& B) const {
+Vec3f BodyCollider::featureNormal(int t, const Vec3f& bary, const std::vector<Vec3f>& B,
+                                  const std::vector<Vec3f>& N) const {
   const Vec3i& f = faces_[t];
-  const Vec3f nf = unitNormal(B[f[0]], B[f[1]], B[f[2]]);
+  const Vec3f& nf = N[t];
   const int zeros = zeroCount(bary);
   Vec3f n;
   if (zeros == 0) {
@@ -425,17 +441,17 @@ Vec3f BodyCollider::featureNormal(int t, const Vec3f& bary, const std::vector<Ve
     Vec3f around = Vec3f::Zero();
     for (int e = 0; e < 3; ++e) {
       const int u = faceNeighbour_[3 * t + e];
-      if (u >= 0) around += unitNormal(B[faces_[u][0]], B[faces_[u][1]], B[faces_[u][2]]);
+      if (u >= 0) around += N[u];
     }
     n = nf.dot(around) < 0.0f ? around : nf;
   } else if (zeros == 1) {
     // The edge's pseudo-normal: the sum of its two faces' normals.
     const int k = bary[0] == 0.0f ? 0 : bary[1] == 0.0f ? 1 : 2;
     const int u = faceNeighbour_[3 * t + (k + 1) % 3];
-    n = u >= 0 ? Vec3f(nf + unitNormal(B[faces_[u][0]], B[faces_[u][1]], B[faces_[u][2]])) : nf;
+    n = u >= 0 ? Vec3f(nf + N[u]) : nf;
   } else {
     const int k = bary[0] != 0.0f ? 0 : bary[1] != 0.0f ? 1 : 2;
-    n = vertexNormal(f[k], B);
+    n = vertexNormal(f[k], B, N);
   }
   const float l = n.norm();
   return l > 0.0f ? Vec3f(n / l) : nf;
@@ -447,17 +463,20 @@ float BodyCollider::sweptBoxDistanceSq(int t, const Vec3f& pm) const {
   return ((lo - pm).cwiseMax(0.0f) + (pm - hi).cwiseMax(0.0f)).squaredNorm();
 }
 
-void BodyCollider::prepareContact(Contact& c) const {
-  const TriangleFrame& tf = triFrame_[c.tri];
-  c.a0 = tf.a0, c.b0 = tf.b0, c.c0 = tf.c0, c.a1 = tf.a1, c.b1 = tf.b1, c.c1 = tf.c1;
-  c.n0 = featureNormal(c.tri, c.bary, prev_);
-  c.n1 = featureNormal(c.tri, c.bary, cur_);
+BodyCollider::ContactPlane BodyCollider::contactPlane(int t, const Vec3f& b) const {
+  const TriangleFrame& tf = triFrame_[t];
+  ContactPlane c;
+  c.p0 = b[0] * tf.a0 + b[1] * tf.b0 + b[2] * tf.c0;
+  c.dp = b[0] * tf.a1 + b[1] * tf.b1 + b[2] * tf.c1 - c.p0;
+  c.n0 = featureNormal(t, b, prev_, faceNormal0_);
+  c.dn = featureNormal(t, b, cur_, faceNormal1_) - c.n0;
+  return c;
 }
 
 void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha, bool discover) {
   const float rho = params_.thickness + params_.searchRadius, rho2 = rho * rho;
   const Vec3f pm = x - alpha * translation_;  // x in the translating frame of the grid
-  Contact* c = &contacts_[static_cast<std::size_t>(v) * kMaxContacts];
+
   // Candidates: the walked contacts, then one per part discovered (at most 32 + K).
   struct Candidate {
     int tri;
@@ -468,10 +487,11 @@ void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha, bool discove
   int nc = 0;
   unsigned have = 0;
   for (int k = 0; k < kMaxContacts; ++k) {
-    if (c[k].tri < 0) continue;
+    const int last = contactTri_[slot(v, k)];
+    if (last < 0) continue;
     Vec3f b;
     float d2;
-    const int t = walk(c[k].tri, x, alpha, b, d2);
+    const int t = walk(last, x, alpha, b, d2);
     if (sweptBoxDistanceSq(t, pm) > rho2) continue;  // that part moved out of reach
     bool dup = false;
     for (int i = 0; i < nc; ++i) dup = dup || cand[i].tri == t;
@@ -541,25 +561,31 @@ void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha, bool discove
     return std::tie(a.d2, a.tri) < std::tie(b.d2, b.tri);
   });
   for (int k = 0; k < kMaxContacts; ++k) {
+    const std::size_t i = slot(v, k);
     if (k < nc) {
-      c[k].tri = cand[k].tri;
-      c[k].bary = cand[k].bary;
-      prepareContact(c[k]);
+      contactTri_[i] = cand[k].tri;
+      contactBary_[i] = cand[k].bary;
+      contactPlane_[i] = contactPlane(cand[k].tri, cand[k].bary);
     } else {
-      c[k].tri = -1;
+      contactTri_[i] = -1;
     }
   }
-  if (c[0].tri < 0) return;
-  const Vec3f& b = c[0].bary;
-  const float beta = 1.0f - alpha;
-  const Vec3f p = b[0] * (beta * c[0].a0 + alpha * c[0].a1) + b[1] * (beta * c[0].b0 + alpha * c[0].b1) +
-                  b[2] * (beta * c[0].c0 + alpha * c[0].c1);
-  offset_[v] = x - p;
+  if (nc == 0) return;
+  const ContactPlane& c0 = contactPlane_[slot(v, 0)];
+  offset_[v] = x - (c0.p0 + alpha * c0.dp);
 }
 
 void BodyCollider::beginFrame(ClothSolver& s) {
   const int n = s.vertexCount();
-  contacts_.resize(static_cast<std::size_t>(n) * kMaxContacts);  // last frame's stay as starts
+  if (n != vertices_) {  // last frame's contacts stay as the walks' starts
+    vertices_ = n;
+    contactTri_.assign(static_cast<std::size_t>(n) * kMaxContacts, -1);
+    contactBary_.resize(contactTri_.size());
+    contactPlane_.resize(contactTri_.size());
+  }
+  if (!normals0Valid_) computeFaceNormals(prev_, faceNormal0_);
+  if (!normals1Valid_) computeFaceNormals(cur_, faceNormal1_);
+  normals0Valid_ = normals1Valid_ = true;
   offset_.resize(n);
   discovered_.resize(n);
   researched_.assign(n, 0);
@@ -573,57 +599,55 @@ void BodyCollider::beginFrame(ClothSolver& s) {
 }
 
 void BodyCollider::afterStep(ClothSolver& s, int step) {
-  const float alpha = s.bodyAlpha(step), beta = 1.0f - alpha;
+  const float alpha = s.bodyAlpha(step);
   const float invFrame =
       1.0f / (static_cast<float>(s.params().stepsPerFrame) * s.params().dt);
   const float thick = params_.thickness, r2 = params_.searchRadius * params_.searchRadius;
   const float s2 = params_.slideRadius * params_.slideRadius;
   const float mu = params_.friction;
+  const Vec3f shift = alpha * translation_;
   std::vector<Vec4f>& X = s.state().x;
   std::vector<Vec4f>& V = s.state().v;
   const int n = s.vertexCount();
+  const int* tri0 = contactTri_.data();
+  const int* tri1 = contactTri_.data() + n;
+  const ContactPlane* plane0 = contactPlane_.data();
+  const ContactPlane* plane1 = contactPlane_.data() + n;
   tbb::parallel_for(tbb::blocked_range<int>(0, n, 256), [&](const tbb::blocked_range<int>& r) {
     for (int v = r.begin(); v < r.end(); ++v) {
       if (s.isPinned(v)) continue;
       Vec3f x = toVec3(X[v]);
-      const Contact* c = &contacts_[static_cast<std::size_t>(v) * kMaxContacts];
-      auto pointAt = [&](const Contact& k) {
-        return Vec3f(k.bary[0] * (beta * k.a0 + alpha * k.a1) + k.bary[1] * (beta * k.b0 + alpha * k.b1) +
-                     k.bary[2] * (beta * k.c0 + alpha * k.c1));
-      };
-      if ((x - alpha * translation_ - discovered_[v]).squaredNorm() > r2) {
+      if ((x - shift - discovered_[v]).squaredNorm() > r2) {
         searchVertex(v, x, alpha);
         ++researched_[v];
-      } else if (c[0].tri >= 0 && (x - pointAt(c[0]) - offset_[v]).squaredNorm() > s2) {
+      } else if (tri0[v] >= 0 &&
+                 (x - plane0[v].p0 - alpha * plane0[v].dp - offset_[v]).squaredNorm() > s2) {
         searchVertex(v, x, alpha, /*discover=*/false);
         ++rewalked_[v];
       }
-      if (c[0].tri < 0) continue;
+      if (tri0[v] < 0) continue;
       // Every contact's plane at alpha; the deepest acts first.
+      const ContactPlane* c[kMaxContacts] = {&plane0[v], &plane1[v]};
+      const int m = tri1[v] >= 0 ? 2 : 1;
       Vec3f p[kMaxContacts], nrm[kMaxContacts];
       float d[kMaxContacts];
-      int order[kMaxContacts], m = 0;
-      for (int k = 0; k < kMaxContacts && c[k].tri >= 0; ++k) {
-        p[k] = pointAt(c[k]);
-        nrm[k] = beta * c[k].n0 + alpha * c[k].n1;
-        const float len = nrm[k].norm();
-        if (!(len > 0.0f)) continue;
-        nrm[k] /= len;
-        d[k] = (x - p[k]).dot(nrm[k]);
-        order[m++] = k;
+      for (int k = 0; k < m; ++k) {
+        p[k] = c[k]->p0 + alpha * c[k]->dp;
+        nrm[k] = c[k]->n0 + alpha * c[k]->dn;
+        const float len2 = nrm[k].squaredNorm();
+        nrm[k] *= len2 > 0.0f ? 1.0f / std::sqrt(len2) : 0.0f;
+        d[k] = len2 > 0.0f ? (x - p[k]).dot(nrm[k]) : thick;
       }
-      if (m == 2 && d[order[1]] < d[order[0]]) std::swap(order[0], order[1]);
-      if (m == 0 || d[order[0]] >= thick) continue;
+      int order[kMaxContacts] = {0, 1};
+      if (m == 2 && d[1] < d[0]) std::swap(order[0], order[1]);
+      if (d[order[0]] >= thick) continue;
       Vec3f vel = toVec3(V[v]);
       for (int i = 0; i < m; ++i) {
         const int k = order[i];
         const float dk = (x - p[k]).dot(nrm[k]);
         if (dk >= thick) continue;
         x += (thick - dk) * nrm[k];
-        const Vec3f& q = c[k].bary;
-        const Vec3f vBody = (q[0] * (c[k].a1 - c[k].a0) + q[1] * (c[k].b1 - c[k].b0) +
-                             q[2] * (c[k].c1 - c[k].c0)) *
-                            invFrame;
+        const Vec3f vBody = c[k]->dp * invFrame;
         const Vec3f u = vel - vBody;
         const float un = u.dot(nrm[k]);
         if (un >= 0.0f) continue;

@@ -136,11 +136,14 @@ class BodyCollider {
   /// @brief Vertices with two or more contacts now.
   int multiContactCount() const;
   /// @brief Triangle of cloth vertex @p v's contact @p k (nearest first), -1 if none.
-  int contactTriangle(int v, int k) const { return contacts_[static_cast<std::size_t>(v) * kMaxContacts + k].tri; }
+  int contactTriangle(int v, int k) const { return contactTri_[slot(v, k)]; }
   /// @brief Barycentrics of that contact's point.
-  Vec3f contactBary(int v, int k) const { return contacts_[static_cast<std::size_t>(v) * kMaxContacts + k].bary; }
-  /// @brief Contact normal of that contact at the frame's end.
-  Vec3f contactNormal(int v, int k) const { return contacts_[static_cast<std::size_t>(v) * kMaxContacts + k].n1; }
+  Vec3f contactBary(int v, int k) const { return contactBary_[slot(v, k)]; }
+  /// @brief Unit contact normal of that contact at the frame's end.
+  Vec3f contactNormal(int v, int k) const {
+    const ContactPlane& c = contactPlane_[slot(v, k)];
+    return (c.n0 + c.dn).normalized();
+  }
 
   /// @brief Builds this frame's search grid (beginFrame does; for tests and tools).
   void buildGrid();
@@ -157,29 +160,33 @@ class BodyCollider {
   float cutoff() const { return cutoff_; }
 
  private:
-  /// A cloth vertex's contact: triangle, barycentrics of the closest point, the triangle's
-  /// corners at the frame start and end (copied at the search, so that every step reads
-  /// them in sequence), the contact normal at both ends.
-  struct Contact {
-    int tri = -1;
-    Vec3f bary;
-    Vec3f a0, b0, c0, a1, b1, c1;
-    Vec3f n0, n1;
+  /// What a step needs of a contact: its point and normal at the frame's start (p0, n0)
+  /// and their change over the frame (dp, dn): p(alpha) = p0 + alpha dp, the body's
+  /// velocity there dp / frame time, n(alpha) = normalize(n0 + alpha dn). Prepared at the
+  /// search; every step reads only these 48 bytes.
+  struct ContactPlane {
+    Vec3f p0, dp, n0, dn;
   };
 
+  std::size_t slot(int v, int k) const {
+    return static_cast<std::size_t>(k) * vertices_ + static_cast<std::size_t>(v);
+  }
   Vec3f bodyVertex(int j, float alpha) const {
     return (1.0f - alpha) * prev_[j] + alpha * cur_[j];
   }
   /// Walks the vertex's contacts and, with @p discover, looks for the parts without one;
   /// caches corners and normals and sets the anchors (the search of one vertex at @p alpha).
   void searchVertex(int v, const Vec3f& x, float alpha, bool discover = true);
-  /// Fills @p c (corners and normal) for triangle c.tri and its barycentrics.
-  void prepareContact(Contact& c) const;
+  /// The plane of triangle @p tri's point at barycentrics @p bary.
+  ContactPlane contactPlane(int tri, const Vec3f& bary) const;
   /// Unit contact normal of the closest feature of @p tri at barycentrics @p bary on body
-  /// positions @p B (see the file comment).
-  Vec3f featureNormal(int tri, const Vec3f& bary, const std::vector<Vec3f>& B) const;
-  /// Angle-weighted vertex normal (unnormalised) of body vertex @p j on positions @p B.
-  Vec3f vertexNormal(int j, const std::vector<Vec3f>& B) const;
+  /// positions @p B with unit face normals @p N (see the file comment).
+  Vec3f featureNormal(int tri, const Vec3f& bary, const std::vector<Vec3f>& B,
+                      const std::vector<Vec3f>& N) const;
+  /// Angle-weighted vertex normal (unnormalised) of body vertex @p j.
+  Vec3f vertexNormal(int j, const std::vector<Vec3f>& B, const std::vector<Vec3f>& N) const;
+  /// Unit face normals of positions @p B into @p N (0 for a degenerate face).
+  void computeFaceNormals(const std::vector<Vec3f>& B, std::vector<Vec3f>& N) const;
   /// Squared distance from @p pm (translating frame) to triangle @p t's swept box.
   float sweptBoxDistanceSq(int t, const Vec3f& pm) const;
 
@@ -189,6 +196,8 @@ class BodyCollider {
   std::vector<int> vertexFaceStart_, vertexFaces_;  ///< faces around each body vertex (CSR)
   int partCount_ = 1;
   std::vector<Vec3f> prev_, cur_;
+  std::vector<Vec3f> faceNormal0_, faceNormal1_;  ///< unit face normals of prev_ and cur_
+  bool normals0Valid_ = false, normals1Valid_ = false;
   BodyCollisionParams params_;
   float cutoff_ = 0.0f;
 
@@ -218,7 +227,11 @@ class BodyCollider {
   std::vector<int> fillCursor_;
 
   // Per cloth vertex.
-  std::vector<Contact> contacts_;  ///< kMaxContacts per vertex, nearest first, tri -1 = none
+  // Contacts, slot-major (slot k of vertex v at k * vertices + v), nearest first.
+  int vertices_ = 0;
+  std::vector<int> contactTri_;          ///< -1 = none
+  std::vector<Vec3f> contactBary_;
+  std::vector<ContactPlane> contactPlane_;
   std::vector<Vec3f> offset_;      ///< x - p of the nearest contact at its last walk
   std::vector<Vec3f> discovered_;  ///< x - alpha T at the last discovery
   std::vector<int> researched_;    ///< per vertex, re-searches in this frame
