@@ -237,9 +237,10 @@ void BodyCollider::buildGrid() {
     hi = hi.cwiseMax(prev_[j]).cwiseMax(cur_[j] - translation_);
   }
   cutoff_ = params_.searchRadius + params_.thickness + maxMove;
-  // Cells of about the search radius (a query with a cached contact visits a handful),
-  // fewer than ~2M cells.
-  cellSize_ = std::max(params_.searchRadius, 1e-3f);
+  // Cells of twice the discovery reach rho = thickness + searchRadius: everything within
+  // rho of a point lies in its cell's 3 x 3 x 3 neighbourhood (whose part bits are one
+  // lookup, cellPartsNear_), and a triangle falls into few cells; fewer than ~2M cells.
+  cellSize_ = std::max(2.0f * (params_.thickness + params_.searchRadius), 1e-3f);
   const Vec3f ext = hi - lo;
   for (;;) {
     double cells = 1.0;
@@ -289,6 +290,8 @@ void BodyCollider::buildGrid() {
   }
   for (int c = 0; c < nCells; ++c) cellStart_[c + 1] += cellStart_[c];
   cellEntries_.resize(cellStart_[nCells]);
+  cellParts_.assign(nCells, 0u);
+  cellPartsNear_.resize(nCells);
   // Fill with a running cursor per cell, triangles in increasing order.
   std::vector<int>& cursor = fillCursor_;
   cursor.assign(cellStart_.begin(), cellStart_.end() - 1);
@@ -304,7 +307,24 @@ void BodyCollider::buildGrid() {
     for (int z = triCellLo_[3 * t + 2]; z <= triCellHi_[3 * t + 2]; ++z)
       for (int y = triCellLo_[3 * t + 1]; y <= triCellHi_[3 * t + 1]; ++y)
         for (int x = triCellLo_[3 * t]; x <= triCellHi_[3 * t]; ++x)
-          cellEntries_[cursor[(z * dims_[1] + y) * dims_[0] + x]++] = e;
+          {
+            const int c = (z * dims_[1] + y) * dims_[0] + x;
+            cellEntries_[cursor[c]++] = e;
+            cellParts_[c] |= e.partBit;
+          }
+  }
+  // Part bits of each cell's 3 x 3 x 3 neighbourhood: three separable dilations.
+  std::vector<unsigned>& near = cellPartsNear_;
+  near = cellParts_;
+  const int step[3] = {1, dims_[0], dims_[0] * dims_[1]};
+  std::vector<unsigned>& tmp = fillMask_;
+  for (int a = 0; a < 3; ++a) {
+    tmp = near;
+    for (int c = 0; c < nCells; ++c) {
+      const int i = (c / step[a]) % dims_[a];
+      if (i > 0) near[c] |= tmp[c - step[a]];
+      if (i + 1 < dims_[a]) near[c] |= tmp[c + step[a]];
+    }
   }
 }
 
@@ -522,10 +542,16 @@ void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha, bool discove
       lo[a] = std::max(0, static_cast<int>(l));
       hi[a] = std::min(dims_[a] - 1, static_cast<int>(h));
     }
-    for (int z = lo[2]; inside && z <= hi[2]; ++z)
+    // The part bits near the vertex's cell first: most vertices have no other part in reach.
+    int home[3];
+    for (int a = 0; a < 3; ++a)
+      home[a] = std::clamp(static_cast<int>((pm[a] - gridMin_[a]) * invCell_), 0, dims_[a] - 1);
+    want &= inside ? cellPartsNear_[(home[2] * dims_[1] + home[1]) * dims_[0] + home[0]] : 0u;
+    for (int z = lo[2]; want && inside && z <= hi[2]; ++z)
       for (int y = lo[1]; y <= hi[1]; ++y)
         for (int xx = lo[0]; xx <= hi[0]; ++xx) {
           const int cell = (z * dims_[1] + y) * dims_[0] + xx;
+          if (!(cellParts_[cell] & want)) continue;
           for (int i = cellStart_[cell]; i < cellStart_[cell + 1]; ++i) {
             const CellEntry& e = cellEntries_[i];
             if (!(e.partBit & want)) continue;

@@ -37,10 +37,11 @@
 /// hold and the vertex is counted in pinchedLastFrame()).
 ///
 /// Discovery. Once per frame (beginFrame) every contact walks from its last triangle; the
-/// parts without a contact are tested against the vertex: a uniform grid (cells of about
-/// searchRadius) holds every triangle's box swept over the frame, in the frame translating
+/// parts without a contact are tested against the vertex: a uniform grid (cells of 2 rho,
+/// rho below) holds every triangle's box swept over the frame, in the frame translating
 /// with the body's mean displacement T (so a walking body's common motion does not
-/// inflate the boxes); per part, one box of its swept boxes screens the grid query. A part
+/// inflate the boxes); the part bits of the vertex's cell neighbourhood and one box per
+/// part screen the grid query. A part
 /// becomes a contact when one of its swept boxes comes within rho = thickness +
 /// searchRadius of the vertex (its closest triangle among those, then walked), and stops
 /// being one when its walked triangle's swept box is farther than rho. A vertex searches
@@ -206,6 +207,9 @@ class BodyCollider {
   float cellSize_ = 1.0f, invCell_ = 1.0f;
   int dims_[3] = {1, 1, 1};
   std::vector<int> cellStart_;
+  std::vector<unsigned> cellParts_;         ///< per cell, the part bits of its entries
+  std::vector<unsigned> cellPartsNear_;     ///< the same over its 3 x 3 x 3 neighbourhood
+  std::vector<unsigned> fillMask_;          ///< scratch of the dilation
   std::vector<int> triCellLo_, triCellHi_;  // 3 ints each per triangle
   /// A grid entry: the triangle's box swept over the frame, copied into the cell lists so
   /// that a query reads them in sequence.
