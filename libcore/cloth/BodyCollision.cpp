@@ -624,7 +624,9 @@ void BodyCollider::beginFrame(ClothSolver& s) {
   });
 }
 
-void BodyCollider::afterStep(ClothSolver& s, int step) {
+void BodyCollider::afterStepRange(ClothSolver& s, int step, int begin, int end, Vec4f* X,
+                                  Vec4f* V) {
+  rangesDone_.store(true, std::memory_order_relaxed);
   const float alpha = s.bodyAlpha(step);
   const float invFrame =
       1.0f / (static_cast<float>(s.params().stepsPerFrame) * s.params().dt);
@@ -632,15 +634,13 @@ void BodyCollider::afterStep(ClothSolver& s, int step) {
   const float s2 = params_.slideRadius * params_.slideRadius;
   const float mu = params_.friction;
   const Vec3f shift = alpha * translation_;
-  std::vector<Vec4f>& X = s.state().x;
-  std::vector<Vec4f>& V = s.state().v;
   const int n = s.vertexCount();
   const int* tri0 = contactTri_.data();
   const int* tri1 = contactTri_.data() + n;
   const ContactPlane* plane0 = contactPlane_.data();
   const ContactPlane* plane1 = contactPlane_.data() + n;
-  tbb::parallel_for(tbb::blocked_range<int>(0, n, 256), [&](const tbb::blocked_range<int>& r) {
-    for (int v = r.begin(); v < r.end(); ++v) {
+  {
+    for (int v = begin; v < end; ++v) {
       if (s.isPinned(v)) continue;
       Vec3f x = toVec3(X[v]);
       if ((x - shift - discovered_[v]).squaredNorm() > r2) {
@@ -688,7 +688,19 @@ void BodyCollider::afterStep(ClothSolver& s, int step) {
       X[v] = toVec4(x);
       V[v] = toVec4(vel);
     }
-  }, tbb::static_partitioner());
+  }
+}
+
+void BodyCollider::afterStep(ClothSolver& s, int step) {
+  if (rangesDone_.load(std::memory_order_relaxed)) return;  // done in the vertex pass
+  Vec4f* x = s.state().x.data();
+  Vec4f* v = s.state().v.data();
+  tbb::parallel_for(tbb::blocked_range<int>(0, s.vertexCount(), 256),
+                    [&](const tbb::blocked_range<int>& r) {
+                      afterStepRange(s, step, r.begin(), r.end(), x, v);
+                    },
+                    tbb::static_partitioner());
+  rangesDone_.store(false, std::memory_order_relaxed);
 }
 
 long BodyCollider::researchesLastFrame() const {

@@ -55,6 +55,7 @@
 /// tools). Every vertex is handled independently (TBB over vertices, no shared writes), so
 /// the result does not depend on the thread count. No allocation in a step.
 
+#include <atomic>
 #include <vector>
 
 #include "cloth/ClothState.h"
@@ -117,10 +118,14 @@ class BodyCollider {
   /// @brief Builds the grid over the frame's swept triangles, walks every contact and
   /// discovers the parts within reach.
   void beginFrame(ClothSolver& s);
-  /// @brief Nothing (F_m is not touched).
-  void beforeStep(ClothSolver&, int) {}
+  /// @brief Nothing but bookkeeping (F_m is not touched).
+  void beforeStep(ClothSolver&, int) { rangesDone_.store(false, std::memory_order_relaxed); }
   /// @brief Moves the contacts to bodyAlpha(step), searches again for vertices that left
-  /// their neighbourhood, projects penetrating vertices out and fixes their velocity.
+  /// their neighbourhood, projects penetrating vertices out and fixes their velocity, for
+  /// the vertices [begin, end) with new positions @p x and velocities @p v (called inside
+  /// the solver's vertex pass, ClothHooks.h).
+  void afterStepRange(ClothSolver& s, int step, int begin, int end, Vec4f* x, Vec4f* v);
+  /// @brief The same for all vertices, unless the vertex pass did it already.
   void afterStep(ClothSolver& s, int step);
   /// @brief Nothing.
   void endFrame(ClothSolver&) {}
@@ -241,6 +246,19 @@ class BodyCollider {
   std::vector<int> researched_;    ///< per vertex, re-searches in this frame
   std::vector<int> rewalked_;      ///< per vertex, contact walks without discovery
   std::vector<int> pinched_;       ///< per vertex, pinched steps in this frame
+  /// Whether afterStepRange ran in this step (set from the vertex pass's threads; copied
+  /// and moved with the collider).
+  struct StepFlag {
+    std::atomic<bool> value{false};
+    StepFlag() = default;
+    StepFlag(const StepFlag& o) : value(o.value.load()) {}
+    StepFlag& operator=(const StepFlag& o) {
+      value.store(o.value.load());
+      return *this;
+    }
+    void store(bool b, std::memory_order m) { value.store(b, m); }
+    bool load(std::memory_order m) const { return value.load(m); }
+  } rangesDone_;
 };
 
 }  // namespace simulcap

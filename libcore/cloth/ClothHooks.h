@@ -27,12 +27,37 @@
 ///   void endFrame(ClothSolver& s);
 ///       After the last step.
 ///
+/// Optionally, a hook whose per-step work is independent per vertex (the body collider)
+/// also provides
+///
+///   void afterStepRange(ClothSolver& s, int step, int begin, int end, Vec4f* x, Vec4f* v);
+///       Called by the symplectic-Euler vertex pass for each of its parts right after that
+///       part's vertices [begin, end) were integrated, with their new positions x and
+///       velocities v (the solver's buffers, indexed by vertex), on the thread that
+///       integrated them: the data is still in its cache and no second parallel pass is
+///       needed. afterStep is still called after the step; a hook that did its work in
+///       the ranges skips it there (the XPBD integrator calls no ranges).
+///
 /// Pointers into s.state().x are valid for one step only (the solver double-buffers
 /// positions); indices are stable.
+
+#include <type_traits>
+#include <utility>
+
+#include "cloth/ClothState.h"
 
 namespace simulcap {
 
 class ClothSolver;
+
+/// @brief Whether hook type H provides afterStepRange (see above).
+template <class H, class = void>
+struct HasAfterStepRange : std::false_type {};
+template <class H>
+struct HasAfterStepRange<H, std::void_t<decltype(std::declval<H&>().afterStepRange(
+                                std::declval<ClothSolver&>(), 0, 0, 0,
+                                static_cast<Vec4f*>(nullptr), static_cast<Vec4f*>(nullptr)))>>
+    : std::true_type {};
 
 /// @brief The empty hook set: plain simulation, no collisions (inlined away).
 struct NoClothHooks {
@@ -51,6 +76,13 @@ struct ClothHookPair {
   void beforeStep(ClothSolver& s, int i) { a.beforeStep(s, i), b.beforeStep(s, i); }
   void afterStep(ClothSolver& s, int i) { a.afterStep(s, i), b.afterStep(s, i); }
   void endFrame(ClothSolver& s) { a.endFrame(s), b.endFrame(s); }
+  /// Forwards the vertex ranges to the members that take them, in order.
+  template <class S = ClothSolver,
+            class = std::enable_if_t<HasAfterStepRange<A>::value || HasAfterStepRange<B>::value, S>>
+  void afterStepRange(S& s, int i, int begin, int end, Vec4f* x, Vec4f* v) {
+    if constexpr (HasAfterStepRange<A>::value) a.afterStepRange(s, i, begin, end, x, v);
+    if constexpr (HasAfterStepRange<B>::value) b.afterStepRange(s, i, begin, end, x, v);
+  }
 };
 
 }  // namespace simulcap

@@ -191,10 +191,10 @@ void ClothSolver::endFrameInternal() {
   ++frame_;
 }
 
-void ClothSolver::step() {
+void ClothSolver::step(VertexRangeFn fn, void* ctx) {
   switch (params_.integrator) {
     case ClothIntegrator::kSymplecticEuler:
-      stepSymplecticEuler();
+      stepSymplecticEuler(fn, ctx);
       break;
     case ClothIntegrator::kXpbd:
       if (!xpbd_->step(state_, params_.dt, invMass_, gravity_)) {
@@ -205,7 +205,7 @@ void ClothSolver::step() {
   ++totalSteps_;
 }
 
-void ClothSolver::stepSymplecticEuler() {
+void ClothSolver::stepSymplecticEuler(VertexRangeFn fn, void* ctx) {
   const StretchSprings& springs = model_.stretchSprings();
   const TorsionSprings& hinges = model_.torsionSprings();
   const ClothIncidence& inc = model_.incidence();
@@ -244,6 +244,7 @@ void ClothSolver::stepSymplecticEuler() {
   forParts(parts, [&](int part) {
     const int v0 = partBegin(n, part, parts), v1 = partBegin(n, part + 1, parts);
     ok[part] = integrateVertices(d, v0, v1) ? 1 : 0;
+    if (fn && v1 > v0) fn(ctx, v0, v1, d.xOut, d.v);
   });
   state_.x.swap(xNext_);
   if (std::find(partOk_.begin(), partOk_.end(), 0) != partOk_.end()) throwDiverged(xNext_);

@@ -136,7 +136,13 @@ class ClothSolver {
   // --- Stepping ---------------------------------------------------------------------
   /// @brief One time step of params().dt with the configured integrator. Throws
   /// ClothDivergedError naming the frame, step and vertex if the state stops being finite.
-  void step();
+  void step() { step(nullptr, nullptr); }
+  /// @brief The vertex-range callback of step(): fn(ctx, begin, end, x, v) after each part
+  /// of the vertex pass (ClothHooks.h, afterStepRange).
+  using VertexRangeFn = void (*)(void* ctx, int begin, int end, Vec4f* x, Vec4f* v);
+  /// @brief step() calling @p fn with @p ctx after each part of the symplectic-Euler vertex
+  /// pass (not called by the XPBD integrator).
+  void step(VertexRangeFn fn, void* ctx);
   /// @brief params().stepsPerFrame steps with no hooks.
   void advanceFrame() {
     NoClothHooks none;
@@ -166,7 +172,7 @@ class ClothSolver {
  private:
   void beginFrameInternal();
   void endFrameInternal();
-  void stepSymplecticEuler();
+  void stepSymplecticEuler(VertexRangeFn fn, void* ctx);
   void updateVertexCoefficients(int v);
   [[noreturn]] void throwDiverged(const std::vector<Vec4f>& xBefore) const;
 
@@ -202,7 +208,21 @@ void ClothSolver::advanceFrame(Hooks& hooks) {
   for (int s = 0; s < params_.stepsPerFrame; ++s) {
     stepInFrame_ = s;
     hooks.beforeStep(*this, s);
-    step();
+    if constexpr (HasAfterStepRange<Hooks>::value) {
+      struct Ctx {
+        Hooks* hooks;
+        ClothSolver* solver;
+        int step;
+      } ctx{&hooks, this, s};
+      step(
+          [](void* c, int begin, int end, Vec4f* x, Vec4f* v) {
+            Ctx* k = static_cast<Ctx*>(c);
+            k->hooks->afterStepRange(*k->solver, k->step, begin, end, x, v);
+          },
+          &ctx);
+    } else {
+      step();
+    }
     hooks.afterStep(*this, s);
   }
   stepInFrame_ = -1;
