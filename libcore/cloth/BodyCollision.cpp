@@ -528,11 +528,10 @@ void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha, bool discove
     if (g2 <= rho2) want |= 1u << (p & 31);
   }
   if (want) {
-    int bestTri[32];
-    float bestD2[32];
-    Vec3f bestB[32];
-    for (int i = 0; i < 32; ++i) bestTri[i] = -1, bestD2[i] = std::numeric_limits<float>::max();
-    const float beta = 1.0f - alpha;
+    // A seed per wanted part: its first triangle (cells and entries in their fixed order)
+    // whose swept box is within rho; the walk then finds that part's closest point.
+    int seed[32];
+    for (int i = 0; i < 32; ++i) seed[i] = -1;
     int lo[3], hi[3];
     bool inside = true;
     for (int a = 0; a < 3; ++a) {
@@ -548,11 +547,11 @@ void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha, bool discove
       home[a] = std::clamp(static_cast<int>((pm[a] - gridMin_[a]) * invCell_), 0, dims_[a] - 1);
     want &= inside ? cellPartsNear_[(home[2] * dims_[1] + home[1]) * dims_[0] + home[0]] : 0u;
     for (int z = lo[2]; want && inside && z <= hi[2]; ++z)
-      for (int y = lo[1]; y <= hi[1]; ++y)
-        for (int xx = lo[0]; xx <= hi[0]; ++xx) {
+      for (int y = lo[1]; want && y <= hi[1]; ++y)
+        for (int xx = lo[0]; want && xx <= hi[0]; ++xx) {
           const int cell = (z * dims_[1] + y) * dims_[0] + xx;
           if (!(cellParts_[cell] & want)) continue;
-          for (int i = cellStart_[cell]; i < cellStart_[cell + 1]; ++i) {
+          for (int i = cellStart_[cell]; want && i < cellStart_[cell + 1]; ++i) {
             const CellEntry& e = cellEntries_[i];
             if (!(e.partBit & want)) continue;
             float g2 = 0.0f;
@@ -561,22 +560,15 @@ void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha, bool discove
               g2 += g * g;
             }
             if (g2 > rho2) continue;
-            const int bit = __builtin_ctz(e.partBit);
-            const TriangleFrame& tf = triFrame_[e.tri];
-            Vec3f b;
-            const float d2 = (closestPointOnTriangle(x, beta * tf.a0 + alpha * tf.a1,
-                                                     beta * tf.b0 + alpha * tf.b1,
-                                                     beta * tf.c0 + alpha * tf.c1, b) - x)
-                                 .squaredNorm();
-            if (d2 < bestD2[bit] || (d2 == bestD2[bit] && e.tri < bestTri[bit]))
-              bestD2[bit] = d2, bestTri[bit] = e.tri, bestB[bit] = b;
+            seed[__builtin_ctz(e.partBit)] = e.tri;
+            want &= ~e.partBit;
           }
         }
     for (int bit = 0; bit < 32; ++bit) {
-      if (bestTri[bit] < 0) continue;
+      if (seed[bit] < 0) continue;
       Vec3f b;
       float d2;
-      const int t = walk(bestTri[bit], x, alpha, b, d2);
+      const int t = walk(seed[bit], x, alpha, b, d2);
       bool dup = false;
       for (int i = 0; i < nc; ++i) dup = dup || cand[i].tri == t;
       if (!dup) cand[nc++] = {t, b, d2};
