@@ -588,9 +588,20 @@ void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha, bool discove
       contactTri_[i] = -1;
     }
   }
+  clear_[v] = 0;
   if (nc == 0) return;
   const ContactPlane& c0 = contactPlane_[slot(v, 0)];
   offset_[v] = x - (c0.p0 + alpha * c0.dp);
+  if (nc == 1) {
+    // Until its next walk the vertex stays within slideRadius of offset from the contact
+    // point, and the normal turns by at most the arc from n0 to n1, whose length is below
+    // (pi / 2) |n1 - n0|: d = (x - p) . n >= offset . n(now) - slideRadius, and offset .
+    // n(now) >= offset . n(search) - |offset| 1.6 |dn|. Far enough, no step needs the plane.
+    const Vec3f n = (c0.n0 + alpha * c0.dn).normalized();
+    const float margin = offset_[v].dot(n) - params_.slideRadius -
+                         1.6f * offset_[v].norm() * c0.dn.norm() - 1e-5f;
+    clear_[v] = margin > params_.thickness ? 1 : 0;
+  }
 }
 
 void BodyCollider::beginFrame(ClothSolver& s) {
@@ -606,6 +617,7 @@ void BodyCollider::beginFrame(ClothSolver& s) {
   normals0Valid_ = normals1Valid_ = true;
   offset_.resize(n);
   discovered_.resize(n);
+  clear_.resize(n);
   researched_.assign(n, 0);
   rewalked_.assign(n, 0);
   pinched_.assign(n, 0);
@@ -643,7 +655,7 @@ void BodyCollider::afterStepRange(ClothSolver& s, int step, int begin, int end, 
         searchVertex(v, x, alpha, /*discover=*/false);
         ++rewalked_[v];
       }
-      if (tri0[v] < 0) continue;
+      if (tri0[v] < 0 || clear_[v]) continue;
       // Every contact's plane at alpha; the deepest acts first.
       const ContactPlane* c[kMaxContacts] = {&plane0[v], &plane1[v]};
       const int m = tri1[v] >= 0 ? 2 : 1;

@@ -243,6 +243,9 @@ class BodyCollider {
   std::vector<ContactPlane> contactPlane_;
   std::vector<Vec3f> offset_;      ///< x - p of the nearest contact at its last walk
   std::vector<Vec3f> discovered_;  ///< x - alpha T at the last discovery
+  /// 1: one contact, and the vertex cannot come within the thickness of its plane before
+  /// its next walk (the steps skip the plane)
+  std::vector<char> clear_;
   std::vector<int> researched_;    ///< per vertex, re-searches in this frame
   std::vector<int> rewalked_;      ///< per vertex, contact walks without discovery
   std::vector<int> pinched_;       ///< per vertex, pinched steps in this frame
