@@ -312,10 +312,12 @@ ClothLayerCollider::ClothLayerCollider(const ClothSolver& s, std::vector<int> la
   }
   if (!(params_.eta > 0.0f) || !(params_.reach > 0.0f) || !(params_.maxReach >= params_.reach) ||
       !(params_.localBudget >= 0.0f) || params_.maxPasses < 1 || params_.framesPerSearch < 1 ||
-      !(params_.lowerLayerWeight >= 0.0f && params_.lowerLayerWeight <= 1.0f)) {
+      !(params_.lowerLayerWeight >= 0.0f && params_.lowerLayerWeight <= 1.0f) ||
+      params_.selfRings < 1 || !(params_.hysteresis >= 1.0f)) {
     throw std::invalid_argument(
         "ClothLayerCollider: eta, reach > 0, maxReach >= reach, localBudget >= 0, "
-        "maxPasses, framesPerSearch >= 1, lowerLayerWeight in [0, 1]");
+        "maxPasses, framesPerSearch, selfRings >= 1, hysteresis >= 1, lowerLayerWeight in "
+        "[0, 1]");
   }
   for (int v = 0; v < n; ++v) {
     if (layer_[v] < 0) throw std::invalid_argument("ClothLayerCollider: negative layer id");
@@ -373,6 +375,38 @@ ClothLayerCollider::ClothLayerCollider(const ClothSolver& s, std::vector<int> la
     vertEdges_[cur[edges_[2 * i]]++] = i;
     vertEdges_[cur[edges_[2 * i + 1]]++] = i;
   }
+  // Self-collision: every vertex's topological neighbourhood, the vertices 1 ..
+  // selfRings - 1 edges away (breadth-first over the edges), sorted, as CSR.
+  ringStart_.assign(n + 1, 0);
+  ring_.clear();
+  if (params_.selfCollision && params_.selfRings > 1) {
+    std::vector<int> depth(n, -1), frontier, next, found;
+    for (int v = 0; v < n; ++v) {
+      found.clear();
+      frontier.assign(1, v);
+      depth[v] = 0;
+      for (int d = 1; d < params_.selfRings && !frontier.empty(); ++d) {
+        next.clear();
+        for (int a : frontier) {
+          for (int i = vertEdgeStart_[a]; i < vertEdgeStart_[a + 1]; ++i) {
+            const int e = vertEdges_[i];
+            const int b = edges_[2 * e] == a ? edges_[2 * e + 1] : edges_[2 * e];
+            if (depth[b] >= 0) continue;
+            depth[b] = d;
+            next.push_back(b);
+            found.push_back(b);
+          }
+        }
+        frontier.swap(next);
+      }
+      depth[v] = -1;
+      for (int b : found) depth[b] = -1;
+      std::sort(found.begin(), found.end());
+      ring_.insert(ring_.end(), found.begin(), found.end());
+      ringStart_[v + 1] = static_cast<int>(ring_.size());
+    }
+  }
+  topoMark_.assign(n, 0);
   borderVertex_.assign(n, 0);
   for (int i = 0; i < nE; ++i) {
     if (edgeFaces_[2 * i + 1] < 0) borderVertex_[edges_[2 * i]] = borderVertex_[edges_[2 * i + 1]] = 1;
@@ -410,6 +444,36 @@ ClothLayerCollider::ClothLayerCollider(const ClothSolver& s, std::vector<int> la
   gridLayers_ = (layerCount_ >= 1 && layerCount_ <= kMaxTransformLayers) ? layerCount_ : 1;
 }
 
+void ClothLayerCollider::markNear(int a, int b) {
+  if (++topoSerial_ == std::numeric_limits<int>::max()) {  // the marks start over
+    std::fill(topoMark_.begin(), topoMark_.end(), 0);
+    topoSerial_ = 1;
+  }
+  for (int v : {a, b}) {
+    if (v < 0) continue;
+    topoMark_[v] = topoSerial_;
+    for (int i = ringStart_[v]; i < ringStart_[v + 1]; ++i) topoMark_[ring_[i]] = topoSerial_;
+  }
+}
+
+bool ClothLayerCollider::topologicallyNear(int a, int b) const {
+  if (a == b) return true;
+  const int* lo = ring_.data() + ringStart_[a];
+  const int* hi = ring_.data() + ringStart_[a + 1];
+  return std::binary_search(lo, hi, b);
+}
+
+void ClothLayerCollider::countCandidates() {
+  frame_.vtCandidates = static_cast<long>(vt_.size());
+  frame_.eeCandidates = static_cast<long>(ee_.size());
+  long self = 0;
+  if (params_.selfCollision) {
+    for (const VtPair& k : vt_) self += layer_[k.p] == layer_[k.a];
+    for (const EePair& k : ee_) self += layer_[k.p] == layer_[k.r];
+  }
+  frame_.selfCandidates = self;
+}
+
 void ClothLayerCollider::rebuildPairLists() {
   // Vertex -> pair lists (the later passes test the pairs of the vertices just moved).
   const int n = static_cast<int>(ref_.size());
@@ -434,8 +498,8 @@ void ClothLayerCollider::rebuildPairLists() {
 bool ClothLayerCollider::localSearch(const std::vector<Vec4f>& X0, const std::vector<Vec4f>& X1) {
   const int n = static_cast<int>(ref_.size());
   const float eta = params_.eta, half = 0.5f * eta, budget = params_.localBudget;
-  const bool self = params_.selfCollision;
   moved_.clear();
+  bool regrid = false;
   for (int v = 0; v < n; ++v) {
     if (!violated_[v]) continue;
     // The new reference: the step's start (e = 0 there); it must stay within the budget
@@ -445,7 +509,15 @@ bool ClothLayerCollider::localSearch(const std::vector<Vec4f>& X0, const std::ve
     const float step = (X1[v] - x - u1_).norm();
     // A motion within this very step beyond the reach grows it, up to the largest motion
     // reach of the search (which the active sets assume).
-    if (!vertActive_[v] || (x - searchRef_[v]).norm() > budget || step > rmotMax_) return false;
+    if (!vertActive_[v] || step > rmotMax_) return false;
+    if ((x - searchRef_[v]).norm() > budget) {
+      // Beyond the budget the grids no longer hold its primitives where the queries look.
+      // Without distance bounds (every vertex near, its reach its motion reach: no reach
+      // assumes the others' references stayed within the budget) the grids are simply
+      // rebuilt at the current references; else a full search.
+      if (distanceBoundsUsed_) return false;
+      regrid = true;
+    }
     moved_.push_back(v);
   }
   const auto t0 = std::chrono::steady_clock::now();
@@ -493,6 +565,12 @@ bool ClothLayerCollider::localSearch(const std::vector<Vec4f>& X0, const std::ve
   auto kept = [](const auto& k) { return k.holdUntil == kDeadPair; };
   vt_.erase(std::remove_if(vt_.begin(), vt_.end(), kept), vt_.end());
   ee_.erase(std::remove_if(ee_.begin(), ee_.end(), kept), ee_.end());
+  if (regrid) {  // the grids at the current references and reaches: the budget starts anew
+    buildGrids();
+    std::copy(ref_.begin(), ref_.end(), searchRef_.begin());
+    reachGrowth_ = 0.0f;
+    ++frame_.regrids;
+  }
   // New pairs in the reference configuration; the grids hold the search's boxes, which
   // the moved primitives left by at most the budget, inflated by the search's reaches,
   // which local growth exceeds by at most reachGrowth_: queries grow by both.
@@ -504,9 +582,9 @@ bool ClothLayerCollider::localSearch(const std::vector<Vec4f>& X0, const std::ve
   auto addVtPair = [&](int p, int t) {
     const Vec3i& f = faces_[t];
     if (!pairAllowed(layer_[p], layer_[f[0]])) return;
-    if (self && (f[0] == p || f[1] == p || f[2] == p)) return;
     const float lim = eta + reach_[p] + triReach_[t];
     if (boxDist2(ref_[p], ref_[p], triLo_[t], triHi_[t]) > lim * lim) return;
+    if (selfNearVt(p, f)) return;
     Vec3f w;
     const Vec3f xp = toVec3(ref_[p]);
     const Vec3f q = closestPointOnTriangle(xp, toVec3(ref_[f[0]]), toVec3(ref_[f[1]]),
@@ -520,9 +598,9 @@ bool ClothLayerCollider::localSearch(const std::vector<Vec4f>& X0, const std::ve
   auto addEePair = [&](int e1, int e2) {
     const int p = edges_[2 * e1], q = edges_[2 * e1 + 1], r = edges_[2 * e2], u = edges_[2 * e2 + 1];
     if (!pairAllowed(layer_[p], layer_[r])) return;
-    if (self && (r == p || r == q || u == p || u == q)) return;
     const float lim = eta + edgeReach_[e1] + edgeReach_[e2];
     if (boxDist2(edgeLo_[e1], edgeHi_[e1], edgeLo_[e2], edgeHi_[e2]) > lim * lim) return;
+    if (selfNearEe(p, q, r, u)) return;
     float a, b;
     const float d2 = segmentSegmentClosest(toVec3(ref_[p]), toVec3(ref_[q]), toVec3(ref_[r]),
                                            toVec3(ref_[u]), a, b);
@@ -579,8 +657,7 @@ bool ClothLayerCollider::localSearch(const std::vector<Vec4f>& X0, const std::ve
   rebuildPairLists();
   ++frame_.localSearches;
   frame_.localVertices += static_cast<long>(moved_.size());
-  frame_.vtCandidates = static_cast<long>(vt_.size());
-  frame_.eeCandidates = static_cast<long>(ee_.size());
+  countCandidates();
   frame_.searchSeconds +=
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return true;
@@ -590,7 +667,6 @@ long ClothLayerCollider::verifyCache() const {
   const int n = static_cast<int>(ref_.size());
   const int nT = static_cast<int>(faces_.size()), nE = static_cast<int>(edges_.size() / 2);
   const float eta = params_.eta;
-  const bool self = params_.selfCollision;
   std::vector<std::pair<int, int>> vt, ee;
   for (const VtPair& k : vt_) vt.emplace_back(k.p, k.tri);
   for (const EePair& k : ee_) ee.emplace_back(std::min(k.e1, k.e2), std::max(k.e1, k.e2));
@@ -602,7 +678,7 @@ long ClothLayerCollider::verifyCache() const {
     for (int t = 0; t < nT; ++t) {
       const Vec3i& f = faces_[t];
       if (!pairAllowed(layer_[p], layer_[f[0]])) continue;
-      if (self && (f[0] == p || f[1] == p || f[2] == p)) continue;
+      if (selfNearVt(p, f)) continue;
       const float lim = eta + reach_[p] + std::max({reach_[f[0]], reach_[f[1]], reach_[f[2]]});
       Vec3f w;
       const Vec3f q = closestPointOnTriangle(xp, toVec3(ref_[f[0]]), toVec3(ref_[f[1]]),
@@ -616,7 +692,7 @@ long ClothLayerCollider::verifyCache() const {
     for (int e2 = e1 + 1; e2 < nE; ++e2) {
       const int r = edges_[2 * e2], u = edges_[2 * e2 + 1];
       if (!pairAllowed(layer_[p], layer_[r])) continue;
-      if (self && (r == p || r == q || u == p || u == q)) continue;
+      if (selfNearEe(p, q, r, u)) continue;
       const float lim = eta + std::max(reach_[p], reach_[q]) + std::max(reach_[r], reach_[u]);
       float a, b;
       if (segmentSegmentClosest(toVec3(ref_[p]), toVec3(ref_[q]), toVec3(ref_[r]),
@@ -644,12 +720,15 @@ void ClothLayerCollider::computeDistanceBounds() {
   }
   if (layerCount_ < 2 && !params_.selfCollision) {  // nothing can collide
     std::fill(dlb_.begin(), dlb_.end(), kHugeReach);
+    distanceBoundsUsed_ = true;
     return;
   }
   if (params_.selfCollision || layerCount_ > kMaxTransformLayers || n == 0) {
     std::fill(dlb_.begin(), dlb_.end(), 0.0f);
+    distanceBoundsUsed_ = false;
     return;
   }
+  distanceBoundsUsed_ = true;
   // Coarse Chebyshev distance transform of each layer's triangle boxes (bit rows along x,
   // one 3x3x3 dilation per distance unit), cells at least the longest edge so that a
   // vertex's one-ring lies in the 3x3x3 cells around it: at distance k (cells) from the
@@ -908,6 +987,7 @@ void ClothLayerCollider::nearSearch() {
     if (!vertActive_[p] || !cellRange(ref_[p], ref_[p], reach_[p] + half, c)) continue;
     const Vec3f xp = toVec3(ref_[p]);
     const int mark = ++stampSerial_;
+    if (self) markNear(p, -1);
     for (int gl = 0; gl < gridLayers_; ++gl) {
       if (gridLayers_ > 1 && !pairAllowed(layer_[p], gl)) continue;
       const int base = gl * cells_;
@@ -921,9 +1001,9 @@ void ClothLayerCollider::nearSearch() {
               stamp_[t] = mark;
               const Vec3i& f = faces_[t];
               if (!pairAllowed(layer_[p], layer_[f[0]])) continue;
-              if (self && (f[0] == p || f[1] == p || f[2] == p)) continue;
               const float lim = eta + reach_[p] + triReach_[t];
               if (boxDist2(ref_[p], ref_[p], triLo_[t], triHi_[t]) > lim * lim) continue;
+              if (self && (nearMarked(f[0]) || nearMarked(f[1]) || nearMarked(f[2]))) continue;
               Vec3f w;
               const Vec3f q = closestPointOnTriangle(xp, toVec3(ref_[f[0]]), toVec3(ref_[f[1]]),
                                                      toVec3(ref_[f[2]]), w);
@@ -939,6 +1019,7 @@ void ClothLayerCollider::nearSearch() {
     const int p = edges_[2 * e1], q = edges_[2 * e1 + 1];
     const int l1 = layer_[p];
     const int mark = ++stampSerial_;
+    if (self) markNear(p, q);
     for (int gl = gridLayers_ > 1 ? l1 : 0; gl < gridLayers_; ++gl) {
       if (gridLayers_ > 1 && gl == l1 && !self) continue;
       const int base = gl * cells_;
@@ -953,9 +1034,9 @@ void ClothLayerCollider::nearSearch() {
               const int r = edges_[2 * e2], u = edges_[2 * e2 + 1];
               const int l2 = layer_[r];
               if (l2 < l1 || (l2 == l1 && (!self || e2 <= e1))) continue;  // each pair once
-              if (self && (r == p || r == q || u == p || u == q)) continue;
               const float lim = eta + edgeReach_[e1] + edgeReach_[e2];
               if (boxDist2(edgeLo_[e1], edgeHi_[e1], edgeLo_[e2], edgeHi_[e2]) > lim * lim) continue;
+              if (self && (nearMarked(r) || nearMarked(u))) continue;
               float a, bb;
               const float d2 = segmentSegmentClosest(toVec3(ref_[p]), toVec3(ref_[q]),
                                                      toVec3(ref_[r]), toVec3(ref_[u]), a, bb);
@@ -970,13 +1051,12 @@ void ClothLayerCollider::grownSearch() {
   const int n = static_cast<int>(ref_.size());
   const int nT = static_cast<int>(faces_.size()), nE = static_cast<int>(edges_.size() / 2);
   const float eta = params_.eta;
-  const bool self = params_.selfCollision;
   auto vt = [&](int p, int t) {
     const Vec3i& f = faces_[t];
     if (!pairAllowed(layer_[p], layer_[f[0]])) return;
-    if (self && (f[0] == p || f[1] == p || f[2] == p)) return;
     const float lim = eta + reach_[p] + triReach_[t];
     if (boxDist2(ref_[p], ref_[p], triLo_[t], triHi_[t]) > lim * lim) return;
+    if (selfNearVt(p, f)) return;
     Vec3f w;
     const Vec3f xp = toVec3(ref_[p]);
     const Vec3f q = closestPointOnTriangle(xp, toVec3(ref_[f[0]]), toVec3(ref_[f[1]]),
@@ -1001,9 +1081,9 @@ void ClothLayerCollider::grownSearch() {
       if (e2 == e1 || (edgeGrown_[e2] && e2 < e1)) continue;  // each grown pair once
       const int r = edges_[2 * e2], u = edges_[2 * e2 + 1];
       if (!pairAllowed(layer_[p], layer_[r])) continue;
-      if (self && (r == p || r == q || u == p || u == q)) continue;
       const float lim = eta + edgeReach_[e1] + edgeReach_[e2];
       if (boxDist2(edgeLo_[e1], edgeHi_[e1], edgeLo_[e2], edgeHi_[e2]) > lim * lim) continue;
+      if (selfNearEe(p, q, r, u)) continue;
       float a, b;
       const float d2 = segmentSegmentClosest(toVec3(ref_[p]), toVec3(ref_[q]), toVec3(ref_[r]),
                                              toVec3(ref_[u]), a, b);
@@ -1099,8 +1179,7 @@ void ClothLayerCollider::search(const std::vector<Vec4f>& ref, const std::vector
   }
   ++searches_;
   ++frame_.searches;
-  frame_.vtCandidates = static_cast<long>(vt_.size());
-  frame_.eeCandidates = static_cast<long>(ee_.size());
+  countCandidates();
   frame_.grownVertices = grownCount;
   frame_.searchSeconds +=
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -1296,15 +1375,15 @@ int ClothLayerCollider::resolveInversions(ClothSolver& s, float depth, int itera
 }
 
 bool ClothLayerCollider::respond(ClothSolver& s, const int* idx, const float* c,
-                                 const Vec3f& normal, int sideHint, long pass, int splitAt,
-                                 int lowerPart) {
+                                 const Vec3f& normal, int sideHint, bool ordered, long pass,
+                                 int splitAt, int lowerPart) {
   const std::vector<Vec4f>& X0 = *x0_;
   std::vector<Vec4f>& X1 = *x1_;
   const Vec4f n4 = toVec4(normal);
   float d0 = 0.0f, d1 = 0.0f, wsum = 0.0f;
   float w[4];  // inverse masses, the lower layer's scaled in an ordered hit
   for (int k = 0; k < 4; ++k) {
-    const bool lower = sideHint != 0 && (lowerPart == 0 ? k < splitAt : lowerPart == 1 && k >= splitAt);
+    const bool lower = ordered && (lowerPart == 0 ? k < splitAt : lowerPart == 1 && k >= splitAt);
     w[k] = invMass_[idx[k]] * (lower ? params_.lowerLayerWeight : 1.0f);
     d0 += c[k] * X0[idx[k]].dot(n4);
     d1 += c[k] * X1[idx[k]].dot(n4);
@@ -1312,7 +1391,7 @@ bool ClothLayerCollider::respond(ClothSolver& s, const int* idx, const float* c,
   }
   if (!(wsum > 0.0f)) return false;
   const float side = sideHint != 0 ? static_cast<float>(sideHint) : (d0 >= 0.0f ? 1.0f : -1.0f);
-  const float eta = params_.eta;
+  const float eta = params_.eta;  // the response's target (detection: eta / hysteresis)
   if (side * d1 >= eta) return false;  // already separated on its side
   const float lambda = (side * eta - d1) / wsum;
   std::vector<Vec4f>& V = s.state().v;
@@ -1337,15 +1416,15 @@ bool ClothLayerCollider::respond(ClothSolver& s, const int* idx, const float* c,
   return true;
 }
 
-bool ClothLayerCollider::filterVt(VtPair& k, FilterCounts& n) const {
+int ClothLayerCollider::filterVt(VtPair& k, FilterCounts& n) const {
   const std::vector<Vec4f>& X0 = *x0_;
   const std::vector<Vec4f>& X1 = *x1_;
   const float* L = pathLength_.data();
-  const float eta = params_.eta;
+  const float eta = detectionDistance();
   // Moved since the base by at most the path lengths since then: still apart?
   const float moved = (L[k.p] - k.lb[0]) +
                       std::max({L[k.a] - k.lb[1], L[k.b] - k.lb[2], L[k.c] - k.lb[3]});
-  if (k.d - moved > eta) return false;
+  if (k.d - moved > eta) return kSkip;
   ++n.bound;
   // The cheap tests; each also gives a lower bound of the distance now (x1), to re-base.
   float dNow = k.d - moved;
@@ -1362,8 +1441,9 @@ bool ClothLayerCollider::filterVt(VtPair& k, FilterCounts& n) const {
   } else if (noCoplanarity(X0[k.b] - X0[k.a], X0[k.c] - X0[k.a], X0[k.p] - X0[k.a],
                            X1[k.b] - X1[k.a], X1[k.c] - X1[k.a], X1[k.p] - X1[k.a], k3, n11)) {
     if (n11 > 0.0f) dNow = std::max(dNow, std::abs(k3) / n11);  // distance to the plane
+    if (dNow <= eta) return kProximityOnly;  // no crossing, but maybe close at the end
   } else {
-    return true;  // the cubic decides
+    return kCubic;  // the cubic decides
   }
   // Re-base on the distance now (the end of this step) and the path lengths now; later
   // corrections add to the path lengths.
@@ -1373,17 +1453,17 @@ bool ClothLayerCollider::filterVt(VtPair& k, FilterCounts& n) const {
     k.lb[0] = L[k.p], k.lb[1] = L[k.a], k.lb[2] = L[k.b], k.lb[3] = L[k.c];
     if (k.d - eta < kRestingSlack) k.holdUntil = stepSerial_ + kRestingHold;
   }
-  return false;
+  return kSkip;
 }
 
-bool ClothLayerCollider::filterEe(EePair& k, FilterCounts& n) const {
+int ClothLayerCollider::filterEe(EePair& k, FilterCounts& n) const {
   const std::vector<Vec4f>& X0 = *x0_;
   const std::vector<Vec4f>& X1 = *x1_;
   const float* L = pathLength_.data();
-  const float eta = params_.eta;
+  const float eta = detectionDistance();
   const float moved = std::max(L[k.p] - k.lb[0], L[k.q] - k.lb[1]) +
                       std::max(L[k.r] - k.lb[2], L[k.s] - k.lb[3]);
-  if (k.d - moved > eta) return false;
+  if (k.d - moved > eta) return kSkip;
   ++n.bound;
   float dNow = k.d - moved;
   const Vec4f aLo = X0[k.p].cwiseMin(X1[k.p]).cwiseMin(X0[k.q]).cwiseMin(X1[k.q]);
@@ -1397,8 +1477,9 @@ bool ClothLayerCollider::filterEe(EePair& k, FilterCounts& n) const {
   } else if (noCoplanarity(X0[k.q] - X0[k.p], X0[k.s] - X0[k.r], X0[k.r] - X0[k.p],
                            X1[k.q] - X1[k.p], X1[k.s] - X1[k.r], X1[k.r] - X1[k.p], k3, n11)) {
     if (n11 > 0.0f) dNow = std::max(dNow, std::abs(k3) / n11);  // distance of the lines
+    if (dNow <= eta) return kProximityOnly;
   } else {
-    return true;
+    return kCubic;
   }
   if (stepSerial_ >= k.holdUntil) {
     ++n.rebases;
@@ -1406,30 +1487,50 @@ bool ClothLayerCollider::filterEe(EePair& k, FilterCounts& n) const {
     k.lb[0] = L[k.p], k.lb[1] = L[k.q], k.lb[2] = L[k.r], k.lb[3] = L[k.s];
     if (k.d - eta < kRestingSlack) k.holdUntil = stepSerial_ + kRestingHold;
   }
-  return false;
+  return kSkip;
 }
 
-bool ClothLayerCollider::exactVt(ClothSolver& s, VtPair& k, long pass) {
+bool ClothLayerCollider::exactVt(ClothSolver& s, VtPair& k, long pass, bool mayCross) {
   const std::vector<Vec4f>& X0 = *x0_;
   const std::vector<Vec4f>& X1 = *x1_;
-  const float eta = params_.eta;
-  ++frame_.narrowTests;
+  const float eta = detectionDistance();
+  ++(mayCross ? frame_.narrowTests : frame_.proximityTests);
   bool hit = false;
   CcdHit h;
-  if (vertexTriangleImpact(toVec3(X0[k.p]), toVec3(X0[k.a]), toVec3(X0[k.b]), toVec3(X0[k.c]),
-                           toVec3(X1[k.p]), toVec3(X1[k.a]), toVec3(X1[k.b]), toVec3(X1[k.c]),
-                           eta, h)) {
-    int side = 0;
+  const Vec3f p1 = toVec3(X1[k.p]), a1 = toVec3(X1[k.a]), b1 = toVec3(X1[k.b]), c1 = toVec3(X1[k.c]);
+  bool found = mayCross && vertexTriangleImpact(toVec3(X0[k.p]), toVec3(X0[k.a]), toVec3(X0[k.b]),
+                                                toVec3(X0[k.c]), p1, a1, b1, c1, eta, h);
+  int side = 0;
+  bool proximity = false;
+  if (!found) {
+    // No crossing in the step: a proximity at its end (the point inside the triangle;
+    // edges and corners are the edge pairs'), kept on the side it is on.
+    Vec3f w;
+    const Vec3f q = closestPointOnTriangle(p1, a1, b1, c1, w);
+    const Vec3f nrm = (b1 - a1).cross(c1 - a1);
+    if ((q - p1).squaredNorm() < eta * eta && w.minCoeff() > 0.0f && nrm.squaredNorm() > 0.0f) {
+      h.t = 1.0;
+      h.weights = w;
+      h.normal = nrm.normalized();
+      side = (p1 - q).dot(h.normal) >= 0.0f ? 1 : -1;
+      found = proximity = true;
+    }
+  }
+  if (found) {
+    bool ordered = false;
     if (params_.layerOrder && layer_[k.p] != layer_[k.a]) {
       // The triangle's normal is its garment's outward side.
       if (vertexNormal(X1, k.p).dot(h.normal) > params_.layerOrderMinCos) {
         side = layer_[k.p] > layer_[k.a] ? 1 : -1;
+        ordered = true;
       }
     }
     const int idx[4] = {k.p, k.a, k.b, k.c};
     const float cw[4] = {1.0f, -h.weights[0], -h.weights[1], -h.weights[2]};
     // The lower part: the vertex (0) if its layer is below the triangle's, else (1).
-    hit = respond(s, idx, cw, h.normal, side, pass, 1, layer_[k.p] < layer_[k.a] ? 0 : 1);
+    hit = respond(s, idx, cw, h.normal, side, ordered, pass, 1,
+                  layer_[k.p] < layer_[k.a] ? 0 : 1);
+    if (hit && proximity) ++frame_.proximityHits;
   }
   ++frame_.rebases;
   Vec3f w;
@@ -1442,16 +1543,34 @@ bool ClothLayerCollider::exactVt(ClothSolver& s, VtPair& k, long pass) {
   return hit;
 }
 
-bool ClothLayerCollider::exactEe(ClothSolver& s, EePair& k, long pass) {
+bool ClothLayerCollider::exactEe(ClothSolver& s, EePair& k, long pass, bool mayCross) {
   const std::vector<Vec4f>& X0 = *x0_;
   const std::vector<Vec4f>& X1 = *x1_;
-  const float eta = params_.eta;
-  ++frame_.narrowTests;
+  const float eta = detectionDistance();
+  ++(mayCross ? frame_.narrowTests : frame_.proximityTests);
   bool hit = false;
   CcdHit h;
-  if (edgeEdgeImpact(toVec3(X0[k.p]), toVec3(X0[k.q]), toVec3(X0[k.r]), toVec3(X0[k.s]),
-                     toVec3(X1[k.p]), toVec3(X1[k.q]), toVec3(X1[k.r]), toVec3(X1[k.s]), eta, h)) {
-    int side = 0;
+  const Vec3f p1 = toVec3(X1[k.p]), q1 = toVec3(X1[k.q]), r1 = toVec3(X1[k.r]), s1 = toVec3(X1[k.s]);
+  bool found = mayCross && edgeEdgeImpact(toVec3(X0[k.p]), toVec3(X0[k.q]), toVec3(X0[k.r]),
+                                          toVec3(X0[k.s]), p1, q1, r1, s1, eta, h);
+  int side = 0;
+  bool proximity = false;
+  if (!found) {
+    // A proximity at the step's end: along the closest points, edge 1 to edge 2.
+    float a, b;
+    if (segmentSegmentClosest(p1, q1, r1, s1, a, b) < eta * eta) {
+      const Vec3f d = (r1 + b * (s1 - r1)) - (p1 + a * (q1 - p1));
+      if (d.squaredNorm() > 1e-24f) {
+        h.t = 1.0;
+        h.weights = Vec3f(a, b, 0.0f);
+        h.normal = d.normalized();
+        side = 1;
+        found = proximity = true;
+      }
+    }
+  }
+  if (found) {
+    bool ordered = false;
     if (params_.layerOrder && layer_[k.p] != layer_[k.r]) {
       const Vec3f n1 = edgeNormal(X1, k.e1), n2 = edgeNormal(X1, k.e2);
       if (n1.dot(n2) > params_.layerOrderMinCos) {
@@ -1462,13 +1581,16 @@ bool ClothLayerCollider::exactEe(ClothSolver& s, EePair& k, long pass) {
           // normal's side of the lower one.
           const int up = layer_[k.r] > layer_[k.p] ? 1 : -1;
           side = (align > 0.0f ? 1 : -1) * up;
+          ordered = true;
         }
       }
     }
     const float a = h.weights[0], b = h.weights[1];
     const int idx[4] = {k.p, k.q, k.r, k.s};
     const float cw[4] = {-(1.0f - a), -a, 1.0f - b, b};
-    hit = respond(s, idx, cw, h.normal, side, pass, 2, layer_[k.p] < layer_[k.r] ? 0 : 1);
+    hit = respond(s, idx, cw, h.normal, side, ordered, pass, 2,
+                  layer_[k.p] < layer_[k.r] ? 0 : 1);
+    if (hit && proximity) ++frame_.proximityHits;
   }
   ++frame_.rebases;
   float a, b;
@@ -1496,7 +1618,8 @@ int ClothLayerCollider::narrowPass(ClothSolver& s, bool onlyTouched, long pass) 
       FilterCounts& n = chunkCounts_[c];
       const int end = std::min(nAll, (c + 1) * kFilterChunk);
       for (int i = c * kFilterChunk; i < end; ++i) {
-        if (i < nVt ? filterVt(vt_[i], n) : filterEe(ee_[i - nVt], n)) out.push_back(i);
+        const int r = i < nVt ? filterVt(vt_[i], n) : filterEe(ee_[i - nVt], n);
+        if (r != kSkip) out.push_back(r == kCubic ? i : ~i);  // ~i: proximity only
       }
     };
     if (chunks > 1) {
@@ -1510,8 +1633,11 @@ int ClothLayerCollider::narrowPass(ClothSolver& s, bool onlyTouched, long pass) 
     for (int c = 0; c < chunks; ++c) {
       frame_.boundTests += chunkCounts_[c].bound;
       frame_.rebases += chunkCounts_[c].rebases;
-      for (int i : chunkExact_[c]) {
-        hitsHere += i < nVt ? exactVt(s, vt_[i], pass) : exactEe(s, ee_[i - nVt], pass);
+      for (int code : chunkExact_[c]) {
+        const bool mayCross = code >= 0;
+        const int i = mayCross ? code : ~code;
+        hitsHere += i < nVt ? exactVt(s, vt_[i], pass, mayCross)
+                            : exactEe(s, ee_[i - nVt], pass, mayCross);
       }
     }
     return hitsHere;
@@ -1533,10 +1659,12 @@ int ClothLayerCollider::narrowPass(ClothSolver& s, bool onlyTouched, long pass) 
   movedLast_.clear();
   FilterCounts n;
   for (int k : touchedVt_) {
-    if (filterVt(vt_[k], n)) hitsHere += exactVt(s, vt_[k], pass);
+    const int r = filterVt(vt_[k], n);
+    if (r != kSkip) hitsHere += exactVt(s, vt_[k], pass, r == kCubic);
   }
   for (int k : touchedEe_) {
-    if (filterEe(ee_[k], n)) hitsHere += exactEe(s, ee_[k], pass);
+    const int r = filterEe(ee_[k], n);
+    if (r != kSkip) hitsHere += exactEe(s, ee_[k], pass, r == kCubic);
   }
   frame_.boundTests += n.bound;
   frame_.rebases += n.rebases;

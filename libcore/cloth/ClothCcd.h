@@ -19,14 +19,22 @@
 /// of impact. A discrete test at t = 1 misses a vertex that crossed a triangle within the
 /// step; this one does not.
 ///
-/// ClothLayerCollider runs them as a ClothHooks between garments (layers): see its comment.
-/// Response (Provot 1997 Sec. 4, as an inelastic position/velocity correction): for a hit
-/// with weights c_i (vertex-triangle: 1, -w0, -w1, -w2; edge-edge: -(1 - s), -s, 1 - u, u)
-/// along normal n, the end-of-step relative normal separation d1 = sum c_i x1_i . n is set
-/// to sigma eta, x1_i += c_i m_i^-1 (sigma eta - d1) / (sum_j c_j^2 m_j^-1) n, and an
+/// ClothLayerCollider runs them as a ClothHooks between garments (layers) and within them
+/// (self-collision): see its comment. A hit: a coplanarity within the detection distance
+/// eta_d = eta / hysteresis (the kernels above, called with eta_d), or, without one, the
+/// pair ending the step closer than eta_d (a proximity: the vertex over the triangle's
+/// interior, or the two segments' closest points; Provot 1997 Sec. 3.1's proximity test,
+/// the repulsion zone of Bridson et al. 2002 Sec. 7.1). Response (Provot 1997 Sec. 4, as an
+/// inelastic position/velocity correction): for a hit with weights c_i (vertex-triangle:
+/// 1, -w0, -w1, -w2; edge-edge: -(1 - s), -s, 1 - u, u) along normal n (the triangle's, or
+/// edge 1 to edge 2), the end-of-step relative normal separation d1 = sum c_i x1_i . n is
+/// set to sigma eta, x1_i += c_i m_i^-1 (sigma eta - d1) / (sum_j c_j^2 m_j^-1) n, and an
 /// approaching relative normal velocity is removed (inelastic impulse; pinned vertices:
-/// m^-1 = 0). sigma = sgn(d0), the side the pair came from (d0 at the step's start), or the
-/// layer order (ClothCcdParams::layerOrder). Not done: the fail-safe rigid impact zones of
+/// m^-1 = 0). sigma = sgn(d0), the side the pair came from (d0 at the step's start; a
+/// proximity: the side it is on), or, between layers, the layer order
+/// (ClothCcdParams::layerOrder). Separating to eta > eta_d (hysteresis) leaves a resolved
+/// pair strictly outside the detection distance: a resting contact is not detected again
+/// (and corrected again) in the next steps. Not done: the fail-safe rigid impact zones of
 /// Bridson et al. 2002 Sec. 7.4 when the passes run out (counted: unresolvedSteps()).
 
 #include <cstdint>
@@ -76,7 +84,18 @@ class ClothModel;
 
 /// @brief Constants of the cloth-cloth collision.
 struct ClothCcdParams {
-  float eta = 0.002f;  ///< the kept separation between layers, m
+  /// The separation a hit is resolved to (the response's target), m: layers in contact
+  /// rest between eta / hysteresis and eta apart.
+  float eta = 0.002f;
+  /// Hysteresis of the response (>= 1): pairs are detected within the detection distance
+  /// eta / hysteresis (the impact kernels' and the filters' threshold, and the proximity
+  /// test's) and separated to eta, so that a resolved pair ends strictly outside the
+  /// detection distance, by (1 - 1 / hysteresis) eta (0.67 mm at the defaults), and the
+  /// filters skip it in the next steps until it has moved that far again. 1: detection at
+  /// eta, every resting pair sits on the threshold and is detected, tested exactly and
+  /// corrected again every step (4x the exact tests and 13x the corrections in
+  /// test_cloth_ccd_self's resting stack, most steps unresolved).
+  float hysteresis = 1.5f;
   int maxPasses = 4;   ///< detection/response passes per step
   /// Motion a vertex near another layer may make, relative to the common translation of
   /// the cloth, before it is searched again (m): pairs closer than eta + 2 reach are cached
@@ -91,9 +110,19 @@ struct ClothCcdParams {
   /// beginFrame searches in full every this many frames (and whenever the positions were
   /// changed between frames); in between the cache carries over, kept valid per step.
   int framesPerSearch = 4;
-  /// Also pairs within one layer (not sharing a vertex). Costly: every vertex is then
-  /// "near" and a fast garment searches often.
-  bool selfCollision = false;
+  /// Also pairs within one layer (self-collision: a sleeve against the shirt's side, one
+  /// trouser leg against the other), between primitives at least selfRings edges apart in
+  /// the mesh graph: a vertex and a triangle whose three corners are each >= selfRings
+  /// edges from the vertex, two edges whose endpoints are pairwise >= selfRings edges
+  /// apart (nearer primitives are neighbours on the surface, kept apart by its springs,
+  /// and touch at rest). The same cache, filters and response as between layers, but no
+  /// layer order: a pair within a layer is separated on the side it came from. The other
+  /// layers' distance bound then no longer holds (the own layer is always near): every
+  /// vertex is "near", its reach the motion reach.
+  bool selfCollision = true;
+  /// Topological distance (edges) from which pairs within a layer are tested (>= 1; 1:
+  /// only primitives sharing a vertex are skipped; 3: a vertex's two-ring is skipped).
+  int selfRings = 3;
   /// Higher layer ids lie outside lower ones: where a hit pairs two layers whose surfaces
   /// are stacked (normals n_A . n_B > layerOrderMinCos), the upper one is put on the
   /// outside (the normal side) of the lower one, whichever side it came from (this also
@@ -113,14 +142,18 @@ struct ClothCcdStats {
   long searches = 0;        ///< candidate searches (1 in beginFrame + re-searches)
   long vtCandidates = 0;    ///< vertex-triangle pairs cached by the last search
   long eeCandidates = 0;    ///< edge-edge pairs cached by the last search
+  long selfCandidates = 0;  ///< of those, pairs within one layer (self-collision)
   long correctionSearches = 0;  ///< searches because a correction left a vertex's reach
   long localSearches = 0;   ///< local re-searches (steps where vertices left their reach)
   long localVertices = 0;   ///< vertices searched again locally
+  long regrids = 0;         ///< local searches that rebuilt the grids (see localSearch)
   long grownVertices = 0;   ///< vertices whose reach the last search grew (fast motion)
-  long boundTests = 0;      ///< candidates that passed the distance bound
+  long boundTests = 0;      ///< candidates past the distance bound (box, Bernstein tests)
   long rebases = 0;         ///< candidates whose distance was measured again
   long narrowTests = 0;     ///< candidates that passed the cheap filters (cubic solved)
+  long proximityTests = 0;  ///< candidates only tested for proximity (cannot cross: no cubic)
   long hits = 0;            ///< corrections applied
+  long proximityHits = 0;   ///< hits by proximity at the step's end (no crossing in it)
   long unresolvedSteps = 0; ///< steps whose last pass still corrected something
   double searchSeconds = 0.0;  ///< wall time in the searches
   double checkSeconds = 0.0;   ///< wall time in the per-step reach checks
@@ -128,15 +161,17 @@ struct ClothCcdStats {
 };
 
 /// @brief Continuous collision between garments (layers) as a ClothHooks: vertex-triangle
-/// and edge-edge pairs of different layers (Provot 1997; the kernels above), from a cache
-/// of candidate pairs kept across steps and frames, so that a step tests only the pairs
-/// that can touch.
+/// and edge-edge pairs of different layers, and within a layer between primitives at least
+/// ClothCcdParams::selfRings edges apart (self-collision; Provot 1997; the kernels above),
+/// from a cache of candidate pairs kept across steps and frames, so that a step tests only
+/// the pairs that can touch.
 ///
 /// Use: ClothHookPair<BodyCollider, ClothLayerCollider>: it must be the last hook that
 /// moves vertices in afterStep (each step is assumed to start where its afterStep left
 /// the vertices; changes between frames are noticed and searched afresh). Layers: an id
 /// per vertex (e.g. the garment index; a face's vertices share a layer), or the model's
-/// connected components. Pairs within one layer only with ClothCcdParams::selfCollision.
+/// connected components. Pairs within one layer only with ClothCcdParams::selfCollision
+/// (the default), and there without a preferred side.
 ///
 /// The cache (Bridson et al. 2002 Sec. 6.4's proximity culling, kept over time): every
 /// vertex has a reference position X_i and a reach r_i, and the cache holds every pair
@@ -161,23 +196,28 @@ struct ClothCcdStats {
 /// maxReach) and decays by 3/4 per full search. With these reaches a cached pair has
 /// d <= eta + 1.82 (its motion reaches + the largest), so only primitives with D below
 /// that (+ 2 B) enter a uniform grid (per layer, items inflated by their reach), which
-/// pairs them. Local (a step where vertices left their reach, as BodyCollider
-/// re-searches a vertex): those vertices get X_i = their position at the step's start
-/// (less u), their pairs are dropped and their primitives searched again in the grid
-/// (queries grown by B); allowed while every X_i stays within B of its full search, the
-/// vertex was near, and its motion in this step fits the largest motion reach. Otherwise,
+/// pairs them. With self-collision there is no such bound (a vertex's own layer is always
+/// near: D_i = 0, r_i = the motion reach, every primitive in the grids). Local (a step
+/// where vertices left their reach, as BodyCollider re-searches a vertex): those vertices
+/// get X_i = their position at the step's start (less u), their pairs are dropped and
+/// their primitives searched again in the grid (queries grown by B); allowed while every
+/// X_i stays within B of its full search (without the distance bound: the grids are rebuilt
+/// at the current X instead, and B counts from there), the vertex was near, and its motion
+/// in this step fits the largest motion reach. Otherwise,
 /// and for a vertex that moves more than its reach within one step (its reach grows to
 /// that motion and its pairs are searched against every primitive: rare, e.g. 300 m/s), a
 /// full search at the step's start. verifyCache() checks the invariant by brute force.
 ///
 /// A step: the reach check and the path lengths L_i (sum of |step motion - u's|, plus the
 /// corrections) over all vertices; then every cached pair: a bound (its distance at its
-/// base - the path lengths since then > eta: skip), the swept boxes (apart by eta: skip),
-/// the Bernstein signs of the coplanarity cubic (no root: skip), each re-basing the pair on
-/// a lower bound of its distance now; these filters run in parallel over fixed chunks and
-/// only read shared data. The remaining pairs get the cubic and, if hit, the response,
-/// serially in index order (vertex-triangle then edge-edge); further passes test the pairs
-/// of the vertices moved in the last pass. A correction that takes a vertex out of its
+/// base - the path lengths since then > eta_d: skip), the swept boxes (apart by eta_d:
+/// skip), the Bernstein signs of the coplanarity cubic (no root and the distance bound at
+/// the step's end, |k3| / |A1 x B1|, above eta_d: skip; no root but closer: the proximity
+/// test alone), each re-basing the pair on a lower bound of its distance now; these
+/// filters run in parallel over fixed chunks and only read shared data. The remaining
+/// pairs get the cubic and the proximity test and, if hit, the response, serially in index
+/// order (vertex-triangle then edge-edge); further passes test the pairs of the vertices
+/// moved in the last pass. A correction that takes a vertex out of its
 /// reach triggers a local search. Flat arrays kept between frames (no allocation once
 /// warm); results identical for any thread count.
 class ClothLayerCollider {
@@ -217,6 +257,8 @@ class ClothLayerCollider {
 
   /// @brief The constants.
   const ClothCcdParams& params() const { return params_; }
+  /// @brief The distance within which a pair is a hit: eta / hysteresis.
+  float detectionDistance() const { return params_.eta / params_.hysteresis; }
   /// @brief The layer of each vertex.
   const std::vector<int>& layers() const { return layer_; }
   /// @brief Hits resolved since construction (diagnostics).
@@ -267,6 +309,8 @@ class ClothLayerCollider {
   void nearSearch();
   void fillVertexGrid();
   void rebuildPairLists();
+  /// The candidate counters of frame_ (after a search).
+  void countCandidates();
   /// Re-references the vertices that left their reach (violated_) at the step's start and
   /// searches their primitives' pairs again; false if a full search is needed instead.
   bool localSearch(const std::vector<Vec4f>& X0, const std::vector<Vec4f>& X1);
@@ -275,6 +319,22 @@ class ClothLayerCollider {
   void addEe(int e1, int e2, float d);
   bool pairAllowed(int layerA, int layerB) const {
     return layerA != layerB || params_.selfCollision;
+  }
+  /// Marks @p a and @p b (if >= 0) and the vertices within selfRings - 1 edges of them
+  /// (the searches' O(1) form of topologicallyNear, one query at a time).
+  void markNear(int a, int b);
+  bool nearMarked(int v) const { return topoMark_[v] == topoSerial_; }
+  /// Whether b is within selfRings - 1 edges of a (or a itself); ring_ lists them.
+  bool topologicallyNear(int a, int b) const;
+  /// A pair within one layer closer than selfRings in the mesh graph (not tested); pairs
+  /// of different layers never are (a connected component lies in one layer).
+  bool selfNearVt(int p, const Vec3i& f) const {
+    return layer_[p] == layer_[f[0]] &&
+           (topologicallyNear(p, f[0]) || topologicallyNear(p, f[1]) || topologicallyNear(p, f[2]));
+  }
+  bool selfNearEe(int p, int q, int r, int s) const {
+    return layer_[p] == layer_[r] && (topologicallyNear(p, r) || topologicallyNear(p, s) ||
+                                      topologicallyNear(q, r) || topologicallyNear(q, s));
   }
   int gridLayerOf(int layer) const { return gridLayers_ == 1 ? 0 : layer; }
   bool cellRange(const Vec4f& lo, const Vec4f& hi, float pad, int* c) const;
@@ -285,17 +345,27 @@ class ClothLayerCollider {
   struct FilterCounts {
     long bound = 0, rebases = 0;
   };
-  /// The cheap tests of a pair (path-length bound, swept boxes, Bernstein signs); true if
-  /// the cubic must decide; else re-bases the pair. Writes nothing but @p k and @p n.
-  bool filterVt(VtPair& k, FilterCounts& n) const;
-  bool filterEe(EePair& k, FilterCounts& n) const;
-  /// The cubic, the response, and an exact re-base.
-  bool exactVt(ClothSolver& s, VtPair& k, long pass);
-  bool exactEe(ClothSolver& s, EePair& k, long pass);
+  /// Outcomes of the cheap tests.
+  enum FilterResult : int {
+    kSkip = 0,           ///< apart by more than the detection distance over the step
+    kCubic = 1,          ///< may become coplanar: the cubic (and the proximity) decides
+    kProximityOnly = 2,  ///< cannot become coplanar (Bernstein signs) but may end close
+  };
+  /// The cheap tests of a pair (path-length bound, swept boxes, Bernstein signs, the
+  /// distance bound at the end); on kSkip re-bases the pair. Writes nothing but @p k and
+  /// @p n.
+  int filterVt(VtPair& k, FilterCounts& n) const;
+  int filterEe(EePair& k, FilterCounts& n) const;
+  /// The cubic (if @p mayCross), else the proximity at the step's end, the response, and
+  /// an exact re-base.
+  bool exactVt(ClothSolver& s, VtPair& k, long pass, bool mayCross);
+  bool exactEe(ClothSolver& s, EePair& k, long pass, bool mayCross);
   /// @p lowerFirst / @p lowerSecond: whether the first / second primitive (vertex or
   /// edge 1: idx 0 or 0-1; triangle or edge 2: the rest) is the lower layer of an ordered hit.
+  /// @p sideHint: the side (+-1) to separate to along @p normal, 0: the side at the step's
+  /// start; @p ordered: a layer-order hit (the lower part's masses are weighted).
   bool respond(ClothSolver& s, const int* idx, const float* c, const Vec3f& normal,
-               int sideHint, long pass, int splitAt, int lowerPart);
+               int sideHint, bool ordered, long pass, int splitAt, int lowerPart);
   Vec3f vertexNormal(const std::vector<Vec4f>& x, int v) const;
   Vec3f edgeNormal(const std::vector<Vec4f>& x, int e) const;
   int edgeId(int a, int b) const;
@@ -308,6 +378,9 @@ class ClothLayerCollider {
   std::vector<int> edgeFaces_;   ///< 2 per edge, -1 if none
   std::vector<int> vertFaceStart_, vertFaces_;  ///< CSR vertex -> faces
   std::vector<int> vertEdgeStart_, vertEdges_;  ///< CSR vertex -> edges
+  std::vector<int> ringStart_, ring_;  ///< CSR vertex -> vertices 1 .. selfRings - 1 edges away, sorted
+  std::vector<int> topoMark_;  ///< markNear's marks (topoSerial_ = marked)
+  int topoSerial_ = 0;
   std::vector<char> borderVertex_;  ///< on a border edge (an edge with one face)
   std::vector<float> invMass_;
 
@@ -350,6 +423,7 @@ class ClothLayerCollider {
   int stampSerial_ = 0;
   float rmotMax_ = 0.0f;      ///< the largest motion reach of the last full search
   float reachGrowth_ = 0.0f;  ///< the most a local search grew a reach since then
+  bool distanceBoundsUsed_ = true;  ///< reaches from dlb_ (false: every vertex near)
   std::vector<Vec4f> searchRef_;  ///< reference positions at the last full search
   std::vector<float> pathRef_;    ///< L_ at each vertex's reference (0 at the search)
   std::vector<int> moved_, movedTris_, movedEdges_;

@@ -6,10 +6,16 @@
 // frame. Body poses are precomputed; the start (dressing: skinned to the first pose, pushed
 // out of the body, 30 frames settled on the still body, body collision only) is not timed.
 //
+// Argument self: ClothCcdParams::selfCollision (1, the default: pairs within each garment
+// too, e.g. one trouser leg against the other; 0: between the garments only).
+//
 // Counters: ccd_ms_per_frame (the collider's own hook time, measured inside the frame),
-// candidates_per_frame (vertex-triangle + edge-edge pairs cached, mean over the frames),
-// searches_per_frame (1 = only the frame's search), narrow_per_frame (pairs that reached
-// the cubic), hits_per_frame (corrections), unresolved_steps (total).
+// candidates_per_frame (vertex-triangle + edge-edge pairs cached, mean over the frames;
+// self_candidates_per_frame of them within a garment), searches_per_frame (1 = only the
+// frame's search), local_searches_per_frame (regrids_per_frame of them rebuilt the grids),
+// bound_failed_per_frame (pairs past the distance bound: box and Bernstein tests),
+// narrow_per_frame (pairs that reached the cubic), proximity_per_frame (pairs tested for
+// proximity only), hits_per_frame (corrections), unresolved_steps (total).
 // Run with --benchmark_filter=ClothFrame; compare with bench_cloth_garments back to back.
 
 #include <benchmark/benchmark.h>
@@ -102,6 +108,7 @@ void BM_ClothFrame_TShirtTrousers_DefaultBodyWalk_WithLayerCcd(benchmark::State&
   std::fill(layer.begin(), layer.begin() + sc.shirtVertices, 1);
   ClothCcdParams ccdParams;
   ccdParams.layerOrder = true;
+  ccdParams.selfCollision = state.range(1) != 0;
   ClothLayerCollider layers(solver, layer, ccdParams);
   ClothHookPair<BodyCollider, ClothLayerCollider> hooksSettle{collider, layers};
   // The dressing (body collision only) leaves the garments interpenetrating where they
@@ -114,6 +121,7 @@ void BM_ClothFrame_TShirtTrousers_DefaultBodyWalk_WithLayerCcd(benchmark::State&
   const int n = static_cast<int>(sc.bodyFrames.size());
   int frame = 0, direction = 1;  // walk forward, then back (no jump at the end)
   double candidates = 0.0, searches = 0.0, narrow = 0.0, local = 0.0, bound = 0.0;
+  double selfCandidates = 0.0, proximity = 0.0, regrids = 0.0;
   double searchMs = 0.0, checkMs = 0.0, passMs = 0.0;
   const long hits0 = layers.hits(), unresolved0 = layers.unresolvedSteps();
   for (auto _ : state) {
@@ -131,6 +139,9 @@ void BM_ClothFrame_TShirtTrousers_DefaultBodyWalk_WithLayerCcd(benchmark::State&
     passMs += 1e3 * st.narrowSeconds;
     local += static_cast<double>(st.localSearches);
     bound += static_cast<double>(st.boundTests);
+    selfCandidates += static_cast<double>(st.selfCandidates);
+    proximity += static_cast<double>(st.proximityTests);
+    regrids += static_cast<double>(st.regrids);
   }
   const double frames = static_cast<double>(state.iterations());
   const double steps = frames * params.stepsPerFrame;
@@ -141,7 +152,10 @@ void BM_ClothFrame_TShirtTrousers_DefaultBodyWalk_WithLayerCcd(benchmark::State&
   state.counters["kinetic_J"] = solver.energy().kinetic;
   state.counters["ccd_ms_per_frame"] = 1e3 * timed.seconds / frames;
   state.counters["candidates_per_frame"] = candidates / frames;
+  state.counters["self_candidates_per_frame"] = selfCandidates / frames;
   state.counters["searches_per_frame"] = searches / frames;
+  state.counters["proximity_per_frame"] = proximity / frames;
+  state.counters["regrids_per_frame"] = regrids / frames;
   state.counters["narrow_per_frame"] = narrow / frames;
   state.counters["hits_per_frame"] = static_cast<double>(layers.hits() - hits0) / frames;
   state.counters["unresolved_steps"] = static_cast<double>(layers.unresolvedSteps() - unresolved0);
@@ -157,16 +171,19 @@ void BM_ClothFrame_TShirtTrousers_DefaultBodyWalk_WithLayerCcd(benchmark::State&
   state.counters["shirt_inside_end"] = end.second;
 }
 BENCHMARK(BM_ClothFrame_TShirtTrousers_DefaultBodyWalk_WithLayerCcd)
-    ->Arg(1)
-    ->Arg(2)
-    ->ArgName("threads")
+    ->ArgsProduct({{1, 2}, {0, 1}})
+    ->ArgNames({"threads", "self"})
+    ->Iterations(bench::kWalkFramesThereAndBack)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
 /// The scene the former all-pairs collider was measured on (test_cloth_collision's
 /// TwoLayersOnASphereStayOrdered): two 19 x 19 sheets (2 cm, 722 vertices), material soft,
 /// the upper one landed on the lower one on a sphere (20 frames, untimed), then resting
-/// there; body collision + layer CCD. ccd_us_per_step is the collider's own time.
+/// there; body collision + layer CCD. Argument hysteresis_x10: ClothCcdParams::hysteresis
+/// times 10 (10: detection at eta, the response to eta; 15: the default). ccd_us_per_step
+/// is the collider's own time; per resting step: bound_failed (pairs past the distance
+/// bound), exact (pairs to the exact tests: cubic or proximity), narrow (cubics), hits.
 void BM_ClothFrame_TwoSheetsOnSphere_WithLayerCcd(benchmark::State& state) {
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
                               static_cast<std::size_t>(state.range(0)));
@@ -184,27 +201,37 @@ void BM_ClothFrame_TwoSheetsOnSphere_WithLayerCcd(benchmark::State& state) {
   for (const Vec3i& f : top.faces) both.faces.push_back(f + Vec3i::Constant(nb));
   ClothSolver s(ClothModel::fromMesh(both, p.arealDensity()), p);
   BodyCollider body(sphere.faces, sphere.vertices);
-  ClothLayerCollider layers(s);  // the two sheets are the two components: layers 0, 1
+  ClothCcdParams ccdParams;
+  ccdParams.hysteresis = 0.1f * static_cast<float>(state.range(1));
+  ClothLayerCollider layers(s, ccdParams);  // the two sheets are the two components
   ClothHookPair<BodyCollider, ClothLayerCollider> settle{body, layers};
   for (int f = 0; f < 20; ++f) s.advanceFrame(settle);
   TimedLayers timed{layers};
   ClothHookPair<BodyCollider, TimedLayers> hooks{body, timed};
-  double candidates = 0.0;
-  const long hits0 = layers.hits();
+  double candidates = 0.0, narrow = 0.0, exact = 0.0, bound = 0.0;
+  const long hits0 = layers.hits(), unresolved0 = layers.unresolvedSteps();
   for (auto _ : state) {
     s.advanceFrame(hooks);
-    candidates += static_cast<double>(layers.frameStats().vtCandidates +
-                                      layers.frameStats().eeCandidates);
+    const ClothCcdStats& st = layers.frameStats();
+    candidates += static_cast<double>(st.vtCandidates + st.eeCandidates);
+    narrow += static_cast<double>(st.narrowTests);
+    exact += static_cast<double>(st.narrowTests + st.proximityTests);
+    bound += static_cast<double>(st.boundTests);
   }
   const double frames = static_cast<double>(state.iterations());
+  const double steps = frames * p.stepsPerFrame;
   state.counters["ccd_ms_per_frame"] = 1e3 * timed.seconds / frames;
-  state.counters["ccd_us_per_step"] = 1e6 * timed.seconds / (frames * p.stepsPerFrame);
+  state.counters["ccd_us_per_step"] = 1e6 * timed.seconds / steps;
   state.counters["candidates_per_frame"] = candidates / frames;
-  state.counters["hits_per_frame"] = static_cast<double>(layers.hits() - hits0) / frames;
+  state.counters["bound_failed_per_step"] = bound / steps;
+  state.counters["exact_per_step"] = exact / steps;
+  state.counters["narrow_per_step"] = narrow / steps;
+  state.counters["hits_per_step"] = static_cast<double>(layers.hits() - hits0) / steps;
+  state.counters["unresolved_steps"] = static_cast<double>(layers.unresolvedSteps() - unresolved0);
 }
 BENCHMARK(BM_ClothFrame_TwoSheetsOnSphere_WithLayerCcd)
-    ->Arg(1)
-    ->ArgName("threads")
+    ->ArgsProduct({{1}, {10, 15}})
+    ->ArgNames({"threads", "hysteresis_x10"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
