@@ -118,7 +118,11 @@ struct ClothCcdParams {
   /// and touch at rest). The same cache, filters and response as between layers, but no
   /// layer order: a pair within a layer is separated on the side it came from. The other
   /// layers' distance bound then no longer holds (the own layer is always near): every
-  /// vertex is "near", its reach the motion reach.
+  /// vertex is "near", its reach the motion reach. Costly where garments move fast
+  /// relative to each other's mean (walking limbs leave their reaches about once a frame,
+  /// and a pinched armpit keeps the response busy): bench_cloth_ccd's walk, 2-core EPYC,
+  /// 1 thread: collider 17 ms per frame without, 470 ms with (the figures in
+  /// bench_cloth_ccd.cpp's comment); cheap on slow or resting cloth.
   bool selfCollision = true;
   /// Topological distance (edges) from which pairs within a layer are tested (>= 1; 1:
   /// only primitives sharing a vertex are skipped; 3: a vertex's two-ring is skipped).

@@ -17,6 +17,20 @@
 // narrow_per_frame (pairs that reached the cubic), proximity_per_frame (pairs tested for
 // proximity only), hits_per_frame (corrections), unresolved_steps (total).
 // Run with --benchmark_filter=ClothFrame; compare with bench_cloth_garments back to back.
+//
+// Measured (2-core AMD EPYC 2.1 GHz, shared machine, 1 / 2 threads, 170 frames; issue 10):
+// before self-collision and hysteresis, frame 47 / 36 ms, collider 21 / 19 ms, 2.7k cubics,
+// 86k pairs past the distance bound, 399 corrections per frame, 673 steps unresolved;
+// with the hysteresis, self 0: frame 44 / 38 ms, collider 17 / 17 ms, 181 cubics + 3.8k
+// proximity tests, 41k past the bound, 554 corrections per frame, 1 step unresolved;
+// self 1: frame 519 / 512 ms, collider 470 / 475 ms (searches 420 ms: 157 local searches
+// per frame, every vertex near and the limbs leaving their reaches relative to the common
+// translation), 10k pairs within the garments, 4.4k corrections per frame, 7.6k of the
+// 17k steps unresolved (the armpits pinch the sleeve against the side closer than the
+// body thickness on both plus eta allow). Two sheets: 207 us per step before (27 cubics,
+// 3.4k past the bound, 128 steps unresolved), 179 us with the hysteresis (12 cubics +
+// 68 proximity tests, 1.0k past the bound, none unresolved), 199 us at hysteresis 1
+// (266 exact tests, 52 corrections per step, 3.3k steps unresolved).
 
 #include <benchmark/benchmark.h>
 
