@@ -1,5 +1,8 @@
 #include "cloth/ClothCcd.h"
 
+#include "base/Error.h"
+#include "config/Config.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -18,6 +21,36 @@
 #include "cloth/ClothSolver.h"
 
 namespace simulcap {
+
+ClothCcdParams ClothCcdParams::fromConfig(const Config& c) {
+  ClothCcdParams p;
+  p.eta = c.get<float>("cloth.ccd.eta_m");
+  p.hysteresis = c.get<float>("cloth.ccd.hysteresis");
+  p.maxPasses = c.get<int>("cloth.ccd.max_passes");
+  p.reach = c.get<float>("cloth.ccd.reach_m");
+  p.maxReach = c.get<float>("cloth.ccd.max_reach_m");
+  p.localBudget = c.get<float>("cloth.ccd.local_budget_m");
+  p.framesPerSearch = c.get<int>("cloth.ccd.frames_per_search");
+  p.selfCollision = c.get<bool>("cloth.ccd.self_collision");
+  p.selfRings = c.get<int>("cloth.ccd.self_rings");
+  p.layerOrder = c.get<bool>("cloth.ccd.layer_order");
+  p.layerOrderMinCos = c.get<float>("cloth.ccd.layer_order_min_cos");
+  p.lowerLayerWeight = c.get<float>("cloth.ccd.lower_layer_weight");
+  auto bad = [](const char* key, const std::string& what) {
+    throw UsageError(std::string("config: cloth.ccd.") + key + " must be " + what);
+  };
+  if (!(p.eta > 0.0f)) bad("eta_m", "> 0");
+  if (!(p.hysteresis >= 1.0f)) bad("hysteresis", ">= 1");
+  if (p.maxPasses < 1) bad("max_passes", ">= 1");
+  if (!(p.reach > 0.0f)) bad("reach_m", "> 0");
+  if (!(p.maxReach >= p.reach)) bad("max_reach_m", ">= reach_m");
+  if (!(p.localBudget >= 0.0f)) bad("local_budget_m", ">= 0");
+  if (p.framesPerSearch < 1) bad("frames_per_search", ">= 1");
+  if (p.selfRings < 1) bad("self_rings", ">= 1");
+  if (!(p.layerOrderMinCos >= -1.0f && p.layerOrderMinCos <= 1.0f)) bad("layer_order_min_cos", "in [-1, 1]");
+  if (!(p.lowerLayerWeight >= 0.0f && p.lowerLayerWeight <= 1.0f)) bad("lower_layer_weight", "in [0, 1]");
+  return p;
+}
 namespace {
 
 using Vec3d = Eigen::Vector3d;

@@ -81,6 +81,7 @@ float segmentSegmentClosest(const Vec3f& p, const Vec3f& q, const Vec3f& r, cons
 
 class ClothSolver;
 class ClothModel;
+class Config;
 
 /// @brief Constants of the cloth-cloth collision.
 struct ClothCcdParams {
@@ -139,6 +140,10 @@ struct ClothCcdParams {
   /// holds the lower one, so that the body and the layers do not push a vertex back and
   /// forth).
   float lowerLayerWeight = 1.0f;
+
+  /// @brief Reads "cloth.ccd" (configs/default.jsonc); out-of-range values throw
+  /// UsageError naming the key.
+  static ClothCcdParams fromConfig(const Config& config);
 };
 
 /// @brief Diagnostics of ClothLayerCollider (this frame: since the last beginFrame).

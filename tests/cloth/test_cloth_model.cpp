@@ -11,6 +11,8 @@
 
 #include "base/Error.h"
 #include "cloth/ClothForces.h"
+#include "cloth/BodyCollision.h"
+#include "cloth/ClothCcd.h"
 #include "cloth/ClothModel.h"
 #include "cloth/ClothParams.h"
 #include "cloth/ClothShapes.h"
@@ -237,6 +239,37 @@ TEST(ClothParams, ReadsTheClothSection) {
   EXPECT_EQ(p.stepsForFrameInterval(1.0 / 30.0), 101);
   EXPECT_EQ(p.stepsForFrameInterval(1.0 / 60.0), 51);
   EXPECT_EQ(p.stepsForFrameInterval(1e-6), 1);
+}
+
+TEST(CollisionParams, ReadTheirConfigSectionsAndRejectBadValues) {
+  const Config c = defaultConfig();
+  const BodyCollisionParams b = BodyCollisionParams::fromConfig(c);
+  EXPECT_FLOAT_EQ(b.thickness, 0.004f);
+  EXPECT_FLOAT_EQ(b.searchRadius, 0.02f);
+  EXPECT_FLOAT_EQ(b.slideRadius, 0.005f);
+  EXPECT_FLOAT_EQ(b.friction, 0.3f);
+  const ClothCcdParams p = ClothCcdParams::fromConfig(c);
+  const ClothCcdParams builtIn;  // the struct's defaults are the config's
+  EXPECT_FLOAT_EQ(p.eta, builtIn.eta);
+  EXPECT_FLOAT_EQ(p.hysteresis, builtIn.hysteresis);
+  EXPECT_EQ(p.maxPasses, builtIn.maxPasses);
+  EXPECT_FLOAT_EQ(p.reach, builtIn.reach);
+  EXPECT_FLOAT_EQ(p.maxReach, builtIn.maxReach);
+  EXPECT_FLOAT_EQ(p.localBudget, builtIn.localBudget);
+  EXPECT_EQ(p.framesPerSearch, builtIn.framesPerSearch);
+  EXPECT_EQ(p.selfCollision, builtIn.selfCollision);
+  EXPECT_EQ(p.selfRings, builtIn.selfRings);
+  EXPECT_EQ(p.layerOrder, builtIn.layerOrder);
+  EXPECT_FLOAT_EQ(p.lowerLayerWeight, builtIn.lowerLayerWeight);
+  Config off = c;
+  off.set("cloth.ccd.self_collision=false");
+  EXPECT_FALSE(ClothCcdParams::fromConfig(off).selfCollision);
+  for (const char* bad : {"cloth.ccd.eta_m=0", "cloth.ccd.hysteresis=0.5", "cloth.ccd.self_rings=0",
+                          "cloth.ccd.max_reach_m=0.001", "cloth.collision.slide_radius_m=0"}) {
+    Config x = c;
+    x.set(bad);
+    EXPECT_THROW({ ClothCcdParams::fromConfig(x); BodyCollisionParams::fromConfig(x); }, UsageError) << bad;
+  }
 }
 
 TEST(ClothParams, RejectsBadValues) {
