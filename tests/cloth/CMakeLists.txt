@@ -6,5 +6,3 @@ foreach(src ${SIMULCAP_CLOTH_TESTS})
   target_compile_definitions(${name} PRIVATE
     SIMULCAP_CMU_DIR="${PROJECT_SOURCE_DIR}/datasets/body/cmu")
 endforeach()
-# test_garments writes its picture with the io module.
-target_link_libraries(test_garments PRIVATE simulcap_io)

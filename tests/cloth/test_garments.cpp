@@ -17,7 +17,6 @@
 #include "body/DefaultBody.h"
 #include "cloth/ClothModel.h"
 #include "cloth/Garment.h"
-#include "io/PngIO.h"
 
 namespace simulcap {
 namespace {
