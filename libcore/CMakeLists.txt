@@ -61,6 +61,13 @@ simulcap_module(simulcap_cloth SOURCES ${CLOTH_SRC}
 if(CLOTH_SRC)
   target_compile_options(simulcap_cloth PRIVATE
     -ffp-contract=off -fno-math-errno -fno-trapping-math)
+  # Under -march=native the run-time clones (target_clones of x86-64-v4/v3/default) are
+  # both unnecessary and harmful: a clone's target lacks some of the native features, so
+  # GCC will not inline the native-compiled helpers (gather4, fastAtan2) into it and no
+  # kernel loop vectorises (measured: sheet frame 10.3 ms -> 53 ms on 1 thread).
+  if(SIMULCAP_NATIVE)
+    target_compile_definitions(simulcap_cloth PRIVATE SIMULCAP_CLOTH_NO_CLONES)
+  endif()
   # CGAL's CMake adds -frounding-math to every user of CGAL::CGAL; under it GCC treats sqrt
   # as a call that may read the rounding mode and vectorises no loop that contains one.
   # The per-step kernels use no CGAL, so they are compiled without it.

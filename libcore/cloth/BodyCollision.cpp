@@ -485,11 +485,13 @@ float BodyCollider::sweptBoxDistanceSq(int t, const Vec3f& pm) const {
 
 BodyCollider::ContactPlane BodyCollider::contactPlane(int t, const Vec3f& b) const {
   const TriangleFrame& tf = triFrame_[t];
+  const Vec3f p0 = b[0] * tf.a0 + b[1] * tf.b0 + b[2] * tf.c0;
+  const Vec3f n0 = featureNormal(t, b, prev_, faceNormal0_);
   ContactPlane c;
-  c.p0 = b[0] * tf.a0 + b[1] * tf.b0 + b[2] * tf.c0;
-  c.dp = b[0] * tf.a1 + b[1] * tf.b1 + b[2] * tf.c1 - c.p0;
-  c.n0 = featureNormal(t, b, prev_, faceNormal0_);
-  c.dn = featureNormal(t, b, cur_, faceNormal1_) - c.n0;
+  c.p0 = toVec4(p0);
+  c.dp = toVec4(b[0] * tf.a1 + b[1] * tf.b1 + b[2] * tf.c1 - p0);
+  c.n0 = toVec4(n0);
+  c.dn = toVec4(featureNormal(t, b, cur_, faceNormal1_) - n0);
   return c;
 }
 
@@ -521,7 +523,7 @@ void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha, bool discove
   }
   // Discovery: parts without a contact whose swept boxes come within rho.
   unsigned want = 0;
-  if (discover) discovered_[v] = pm;
+  if (discover) discovered_[v] = toVec4(pm);
   for (int p = 0; discover && p < partCount_; ++p) {
     if (have & (1u << (p & 31))) continue;
     const float g2 = ((partLo_[p] - pm).cwiseMax(0.0f) + (pm - partHi_[p]).cwiseMax(0.0f)).squaredNorm();
@@ -588,19 +590,26 @@ void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha, bool discove
       contactTri_[i] = -1;
     }
   }
-  clear_[v] = 0;
-  if (nc == 0) return;
+  if (nc == 0) {
+    mode_[v] = kNoContact;
+    slideAnchor_[v] = slideDp_[v] = Vec4f::Zero();  // never tested without a contact
+    return;
+  }
   const ContactPlane& c0 = contactPlane_[slot(v, 0)];
-  offset_[v] = x - (c0.p0 + alpha * c0.dp);
+  const Vec3f dp = toVec3(c0.dp), dn = toVec3(c0.dn);
+  const Vec3f offset = x - (toVec3(c0.p0) + alpha * dp);
+  slideAnchor_[v] = c0.p0 + toVec4(offset);
+  slideDp_[v] = c0.dp;
+  mode_[v] = nc >= 2 ? kTwoContacts : kOneContact;
   if (nc == 1) {
     // Until its next walk the vertex stays within slideRadius of offset from the contact
     // point, and the normal turns by at most the arc from n0 to n1, whose length is below
     // (pi / 2) |n1 - n0|: d = (x - p) . n >= offset . n(now) - slideRadius, and offset .
     // n(now) >= offset . n(search) - |offset| 1.6 |dn|. Far enough, no step needs the plane.
-    const Vec3f n = (c0.n0 + alpha * c0.dn).normalized();
-    const float margin = offset_[v].dot(n) - params_.slideRadius -
-                         1.6f * offset_[v].norm() * c0.dn.norm() - 1e-5f;
-    clear_[v] = margin > params_.thickness ? 1 : 0;
+    const Vec3f n = (toVec3(c0.n0) + alpha * dn).normalized();
+    const float margin =
+        offset.dot(n) - params_.slideRadius - 1.6f * offset.norm() * dn.norm() - 1e-5f;
+    if (margin > params_.thickness) mode_[v] = kClear;
   }
 }
 
@@ -615,16 +624,20 @@ void BodyCollider::beginFrame(ClothSolver& s) {
   if (!normals0Valid_) computeFaceNormals(prev_, faceNormal0_);
   if (!normals1Valid_) computeFaceNormals(cur_, faceNormal1_);
   normals0Valid_ = normals1Valid_ = true;
-  offset_.resize(n);
   discovered_.resize(n);
-  clear_.resize(n);
+  slideAnchor_.resize(n);
+  slideDp_.resize(n);
+  mode_.resize(n);
   researched_.assign(n, 0);
   rewalked_.assign(n, 0);
   pinched_.assign(n, 0);
   buildGrid();
   const std::vector<Vec4f>& x = s.state().x;
   tbb::parallel_for(tbb::blocked_range<int>(0, n, 256), [&](const tbb::blocked_range<int>& r) {
-    for (int v = r.begin(); v < r.end(); ++v) searchVertex(v, toVec3(x[v]), 0.0f);
+    for (int v = r.begin(); v < r.end(); ++v) {
+      searchVertex(v, toVec3(x[v]), 0.0f);
+      if (s.isPinned(v)) mode_[v] = kPinned;  // its contacts stay as next frame's starts
+    }
   });
 }
 
@@ -637,61 +650,64 @@ void BodyCollider::afterStepRange(ClothSolver& s, int step, int begin, int end, 
   const float thick = params_.thickness, r2 = params_.searchRadius * params_.searchRadius;
   const float s2 = params_.slideRadius * params_.slideRadius;
   const float mu = params_.friction;
-  const Vec3f shift = alpha * translation_;
+  const Vec4f shift = toVec4(alpha * translation_);
   const int n = s.vertexCount();
-  const int* tri0 = contactTri_.data();
-  const int* tri1 = contactTri_.data() + n;
+  unsigned char* mode = mode_.data();
+  const Vec4f* discovered = discovered_.data();
+  const Vec4f* slideAnchor = slideAnchor_.data();
+  const Vec4f* slideDp = slideDp_.data();
   const ContactPlane* plane0 = contactPlane_.data();
   const ContactPlane* plane1 = contactPlane_.data() + n;
-  {
-    for (int v = begin; v < end; ++v) {
-      if (s.isPinned(v)) continue;
-      Vec3f x = toVec3(X[v]);
-      if ((x - shift - discovered_[v]).squaredNorm() > r2) {
-        searchVertex(v, x, alpha);
-        ++researched_[v];
-      } else if (tri0[v] >= 0 &&
-                 (x - plane0[v].p0 - alpha * plane0[v].dp - offset_[v]).squaredNorm() > s2) {
-        searchVertex(v, x, alpha, /*discover=*/false);
-        ++rewalked_[v];
-      }
-      if (tri0[v] < 0 || clear_[v]) continue;
-      // Every contact's plane at alpha; the deepest acts first.
-      const ContactPlane* c[kMaxContacts] = {&plane0[v], &plane1[v]};
-      const int m = tri1[v] >= 0 ? 2 : 1;
-      Vec3f p[kMaxContacts], nrm[kMaxContacts];
-      float d[kMaxContacts];
-      for (int k = 0; k < m; ++k) {
-        p[k] = c[k]->p0 + alpha * c[k]->dp;
-        nrm[k] = c[k]->n0 + alpha * c[k]->dn;
-        const float len2 = nrm[k].squaredNorm();
-        nrm[k] *= len2 > 0.0f ? 1.0f / std::sqrt(len2) : 0.0f;
-        d[k] = len2 > 0.0f ? (x - p[k]).dot(nrm[k]) : thick;
-      }
-      int order[kMaxContacts] = {0, 1};
-      if (m == 2 && d[1] < d[0]) std::swap(order[0], order[1]);
-      if (d[order[0]] >= thick) continue;
-      Vec3f vel = toVec3(V[v]);
-      for (int i = 0; i < m; ++i) {
-        const int k = order[i];
-        const float dk = (x - p[k]).dot(nrm[k]);
-        if (dk >= thick) continue;
-        x += (thick - dk) * nrm[k];
-        const Vec3f vBody = c[k]->dp * invFrame;
-        const Vec3f u = vel - vBody;
-        const float un = u.dot(nrm[k]);
-        if (un >= 0.0f) continue;
-        Vec3f ut = u - un * nrm[k];
-        const float utLen = ut.norm();
-        if (utLen > 0.0f) ut *= std::max(0.0f, 1.0f - mu * (-un) / utLen);
-        vel = vBody + ut;
-      }
-      // Squeezed between two parts closer than twice the thickness: the later projection
-      // undid the first.
-      if (m == 2 && (x - p[order[0]]).dot(nrm[order[0]]) < thick - 1e-4f) ++pinched_[v];
-      X[v] = toVec4(x);
-      V[v] = toVec4(vel);
+  for (int v = begin; v < end; ++v) {
+    unsigned m = mode[v];
+    if (m == kPinned) continue;
+    Vec4f x = X[v];
+    // The two tests, on float4 lanes (w = 0).
+    if ((x - shift - discovered[v]).squaredNorm() > r2) {
+      searchVertex(v, toVec3(x), alpha);
+      ++researched_[v];
+      m = mode[v];
+    } else if (m != kNoContact && (x - slideAnchor[v] - alpha * slideDp[v]).squaredNorm() > s2) {
+      searchVertex(v, toVec3(x), alpha, /*discover=*/false);
+      ++rewalked_[v];
+      m = mode[v];
     }
+    if (m < kOneContact) continue;
+    // Every contact's plane at alpha; the deepest acts first.
+    const ContactPlane* c[kMaxContacts] = {&plane0[v], &plane1[v]};
+    const int count = m == kTwoContacts ? 2 : 1;
+    Vec4f p[kMaxContacts], nrm[kMaxContacts];
+    float d[kMaxContacts];
+    for (int k = 0; k < count; ++k) {
+      p[k] = c[k]->p0 + alpha * c[k]->dp;
+      nrm[k] = c[k]->n0 + alpha * c[k]->dn;
+      const float len2 = nrm[k].squaredNorm();
+      nrm[k] *= len2 > 0.0f ? 1.0f / std::sqrt(len2) : 0.0f;
+      d[k] = len2 > 0.0f ? (x - p[k]).dot(nrm[k]) : thick;
+    }
+    int order[kMaxContacts] = {0, 1};
+    if (count == 2 && d[1] < d[0]) std::swap(order[0], order[1]);
+    if (d[order[0]] >= thick) continue;
+    Vec4f vel = V[v];
+    for (int i = 0; i < count; ++i) {
+      const int k = order[i];
+      const float dk = (x - p[k]).dot(nrm[k]);
+      if (dk >= thick) continue;
+      x += (thick - dk) * nrm[k];
+      const Vec4f vBody = c[k]->dp * invFrame;
+      const Vec4f u = vel - vBody;
+      const float un = u.dot(nrm[k]);
+      if (un >= 0.0f) continue;
+      Vec4f ut = u - un * nrm[k];
+      const float utLen = ut.norm();
+      if (utLen > 0.0f) ut *= std::max(0.0f, 1.0f - mu * (-un) / utLen);
+      vel = vBody + ut;
+    }
+    // Squeezed between two parts closer than twice the thickness: the later projection
+    // undid the first.
+    if (count == 2 && (x - p[order[0]]).dot(nrm[order[0]]) < thick - 1e-4f) ++pinched_[v];
+    X[v] = x;
+    V[v] = vel;
   }
 }
 

@@ -148,7 +148,7 @@ class BodyCollider {
   /// @brief Unit contact normal of that contact at the frame's end.
   Vec3f contactNormal(int v, int k) const {
     const ContactPlane& c = contactPlane_[slot(v, k)];
-    return (c.n0 + c.dn).normalized();
+    return toVec3(c.n0 + c.dn).normalized();
   }
 
   /// @brief Builds this frame's search grid (beginFrame does; for tests and tools).
@@ -169,10 +169,14 @@ class BodyCollider {
   /// What a step needs of a contact: its point and normal at the frame's start (p0, n0)
   /// and their change over the frame (dp, dn): p(alpha) = p0 + alpha dp, the body's
   /// velocity there dp / frame time, n(alpha) = normalize(n0 + alpha dn). Prepared at the
-  /// search; every step reads only these 48 bytes.
-  struct ContactPlane {
-    Vec3f p0, dp, n0, dn;
+  /// search; every step reads only these 64 bytes (one cache line, float4 lanes, w = 0).
+  struct alignas(64) ContactPlane {
+    Vec4f p0, dp, n0, dn;
   };
+  /// What a step does with a vertex (mode_): no contact (only the discovery test), one
+  /// contact that cannot be reached before the next walk (the tests, no plane), one or two
+  /// contacts whose planes are tested, or pinned (nothing).
+  enum StepMode : unsigned char { kNoContact = 0, kClear = 1, kOneContact = 2, kTwoContacts = 3, kPinned = 4 };
 
   std::size_t slot(int v, int k) const {
     return static_cast<std::size_t>(k) * vertices_ + static_cast<std::size_t>(v);
@@ -241,11 +245,14 @@ class BodyCollider {
   std::vector<int> contactTri_;          ///< -1 = none
   std::vector<Vec3f> contactBary_;
   std::vector<ContactPlane> contactPlane_;
-  std::vector<Vec3f> offset_;      ///< x - p of the nearest contact at its last walk
-  std::vector<Vec3f> discovered_;  ///< x - alpha T at the last discovery
-  /// 1: one contact, and the vertex cannot come within the thickness of its plane before
-  /// its next walk (the steps skip the plane)
-  std::vector<char> clear_;
+  // The two per-step tests of every vertex read three float4 each (the hot loop of a step):
+  //   discovery again when |x - alpha T - discovered| > searchRadius,
+  //   walk again when |x - slideAnchor - alpha dp| > slideRadius, where slideAnchor = p0 +
+  //   offset and offset = x - p(alpha) of the nearest contact at its last walk.
+  std::vector<Vec4f> discovered_;   ///< x - alpha T at the last discovery
+  std::vector<Vec4f> slideAnchor_;  ///< p0 + offset of the nearest contact
+  std::vector<Vec4f> slideDp_;      ///< dp of the nearest contact (0 without one)
+  std::vector<unsigned char> mode_;  ///< StepMode per vertex
   std::vector<int> researched_;    ///< per vertex, re-searches in this frame
   std::vector<int> rewalked_;      ///< per vertex, contact walks without discovery
   std::vector<int> pinched_;       ///< per vertex, pinched steps in this frame

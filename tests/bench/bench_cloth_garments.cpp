@@ -75,5 +75,30 @@ BENCHMARK(BM_ClothFrame_TShirtTrousers_DefaultBodyWalk)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+/// The floor under the figure above: the same dressed garments and steps with no hook at
+/// all (springs, hinges and the integration only; the cloth falls freely, which costs the
+/// kernels the same). The body collision's share is the difference of the two.
+void BM_ClothFrame_TShirtTrousers_NoCollision(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism,
+                              static_cast<std::size_t>(state.range(0)));
+  bench::DressedWalk walk = bench::dressedWalk(scene());
+  ClothSolver& solver = walk.solver;
+  for (auto _ : state) {
+    solver.advanceFrame();
+    benchmark::DoNotOptimize(solver.state().x.data());
+  }
+  const double steps = static_cast<double>(state.iterations()) * solver.params().stepsPerFrame;
+  state.counters["springs_per_s"] =
+      benchmark::Counter(steps * solver.springsPerStep(), benchmark::Counter::kIsRate);
+  state.counters["cloth_vertices"] = solver.vertexCount();
+}
+BENCHMARK(BM_ClothFrame_TShirtTrousers_NoCollision)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->Iterations(bench::kWalkFramesThereAndBack)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 }  // namespace
 BENCHMARK_MAIN();
