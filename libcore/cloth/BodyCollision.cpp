@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -14,6 +15,7 @@
 
 #include "base/Error.h"
 #include "body/BodyModel.h"
+#include "cloth/ClothParallel.h"
 #include "cloth/ClothSolver.h"
 #include "config/Config.h"
 
@@ -226,15 +228,50 @@ void BodyCollider::buildGrid() {
   // thickness + that residual, moving less than searchRadius relative to the translating
   // frame (x - alpha T), stays beyond thickness from every triangle during the frame. A
   // walking body moves ~4.5 cm per frame, mostly the common translation.
+  //
+  // Every pass runs over kGridChunks fixed index ranges in parallel and merges them in
+  // chunk order, so the grid (entries in increasing triangle order within a cell) is the
+  // same for any thread count.
+  const int nv = static_cast<int>(cur_.size());
+  const int nTri = static_cast<int>(faces_.size());
+  auto chunkBegin = [](int n, int c) { return cloth_parallel::partBegin(n, c, kGridChunks); };
+  auto forChunks = [](const auto& f) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, kGridChunks, 1),
+                      [&](const tbb::blocked_range<int>& r) {
+                        for (int c = r.begin(); c != r.end(); ++c) f(c);
+                      });
+  };
+  std::array<Eigen::Vector3d, kGridChunks> sums;
+  forChunks([&](int c) {
+    Eigen::Vector3d m = Eigen::Vector3d::Zero();
+    for (int j = chunkBegin(nv, c); j < chunkBegin(nv, c + 1); ++j)
+      m += (cur_[j] - prev_[j]).cast<double>();
+    sums[c] = m;
+  });
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (std::size_t j = 0; j < cur_.size(); ++j) mean += (cur_[j] - prev_[j]).cast<double>();
-  translation_ = (mean / static_cast<double>(std::max<std::size_t>(1, cur_.size()))).cast<float>();
+  for (const Eigen::Vector3d& m : sums) mean += m;
+  translation_ = (mean / static_cast<double>(std::max(1, nv))).cast<float>();
+  struct Bounds {
+    float maxMove;
+    Vec3f lo, hi;
+  };
+  std::array<Bounds, kGridChunks> bounds;
+  forChunks([&](int c) {
+    Bounds b{0.0f, Vec3f::Constant(std::numeric_limits<float>::max()),
+             Vec3f::Constant(-std::numeric_limits<float>::max())};
+    for (int j = chunkBegin(nv, c); j < chunkBegin(nv, c + 1); ++j) {
+      b.maxMove = std::max(b.maxMove, (cur_[j] - prev_[j] - translation_).norm());
+      b.lo = b.lo.cwiseMin(prev_[j]).cwiseMin(cur_[j] - translation_);
+      b.hi = b.hi.cwiseMax(prev_[j]).cwiseMax(cur_[j] - translation_);
+    }
+    bounds[c] = b;
+  });
   float maxMove = 0.0f;
-  Vec3f lo = Vec3f::Constant(std::numeric_limits<float>::max()), hi = -lo;
-  for (std::size_t j = 0; j < cur_.size(); ++j) {
-    maxMove = std::max(maxMove, (cur_[j] - prev_[j] - translation_).norm());
-    lo = lo.cwiseMin(prev_[j]).cwiseMin(cur_[j] - translation_);
-    hi = hi.cwiseMax(prev_[j]).cwiseMax(cur_[j] - translation_);
+  Vec3f lo = bounds[0].lo, hi = bounds[0].hi;
+  for (const Bounds& b : bounds) {  // max and min do not depend on the order
+    maxMove = std::max(maxMove, b.maxMove);
+    lo = lo.cwiseMin(b.lo);
+    hi = hi.cwiseMax(b.hi);
   }
   cutoff_ = params_.searchRadius + params_.thickness + maxMove;
   // Cells of twice the discovery reach rho = thickness + searchRadius: everything within
@@ -254,78 +291,143 @@ void BodyCollider::buildGrid() {
   invCell_ = 1.0f / cellSize_;
   gridMin_ = lo;
   const int nCells = dims_[0] * dims_[1] * dims_[2];
-  const int nTri = static_cast<int>(faces_.size());
   triCellLo_.resize(3 * nTri);
   triCellHi_.resize(3 * nTri);
   triFrame_.resize(nTri);
-  cellStart_.assign(nCells + 1, 0);
-  partLo_.assign(partCount_, Vec3f::Constant(std::numeric_limits<float>::max()));
-  partHi_.assign(partCount_, Vec3f::Constant(-std::numeric_limits<float>::max()));
   auto cellOf = [&](float x, int a) {
     return std::clamp(static_cast<int>((x - gridMin_[a]) * invCell_), 0, dims_[a] - 1);
   };
-  for (int t = 0; t < nTri; ++t) {
-    const Vec3i& f = faces_[t];
-    TriangleFrame& tf = triFrame_[t];
-    tf.a0 = prev_[f[0]], tf.b0 = prev_[f[1]], tf.c0 = prev_[f[2]];
-    tf.a1 = cur_[f[0]], tf.b1 = cur_[f[1]], tf.c1 = cur_[f[2]];
-    tf.lo0 = tf.a0.cwiseMin(tf.b0).cwiseMin(tf.c0);
-    tf.hi0 = tf.a0.cwiseMax(tf.b0).cwiseMax(tf.c0);
-    // The end box in the frame translating with T (the grid and the box tests live there:
-    // a triangle at alpha, less alpha T, lies between the start box and this one).
-    tf.lo1 = tf.a1.cwiseMin(tf.b1).cwiseMin(tf.c1) - translation_;
-    tf.hi1 = tf.a1.cwiseMax(tf.b1).cwiseMax(tf.c1) - translation_;
-    const Vec3f bl = tf.lo0.cwiseMin(tf.lo1);
-    const Vec3f bh = tf.hi0.cwiseMax(tf.hi1);
-    partLo_[facePart_[t]] = partLo_[facePart_[t]].cwiseMin(bl);
-    partHi_[facePart_[t]] = partHi_[facePart_[t]].cwiseMax(bh);
-    for (int a = 0; a < 3; ++a) {
-      triCellLo_[3 * t + a] = cellOf(bl[a], a);
-      triCellHi_[3 * t + a] = cellOf(bh[a], a);
+  // Per chunk of triangles: their frames and cell ranges, its part boxes and its count of
+  // entries per cell (chunk-major, kGridChunks x nCells).
+  chunkCount_.assign(static_cast<std::size_t>(kGridChunks) * nCells, 0);
+  chunkPartLo_.assign(static_cast<std::size_t>(kGridChunks) * partCount_,
+                      Vec3f::Constant(std::numeric_limits<float>::max()));
+  chunkPartHi_.assign(chunkPartLo_.size(), Vec3f::Constant(-std::numeric_limits<float>::max()));
+  forChunks([&](int c) {
+    int* count = chunkCount_.data() + static_cast<std::size_t>(c) * nCells;
+    Vec3f* pLo = chunkPartLo_.data() + static_cast<std::size_t>(c) * partCount_;
+    Vec3f* pHi = chunkPartHi_.data() + static_cast<std::size_t>(c) * partCount_;
+    for (int t = chunkBegin(nTri, c); t < chunkBegin(nTri, c + 1); ++t) {
+      const Vec3i& f = faces_[t];
+      TriangleFrame& tf = triFrame_[t];
+      tf.a0 = prev_[f[0]], tf.b0 = prev_[f[1]], tf.c0 = prev_[f[2]];
+      tf.a1 = cur_[f[0]], tf.b1 = cur_[f[1]], tf.c1 = cur_[f[2]];
+      tf.lo0 = tf.a0.cwiseMin(tf.b0).cwiseMin(tf.c0);
+      tf.hi0 = tf.a0.cwiseMax(tf.b0).cwiseMax(tf.c0);
+      // The end box in the frame translating with T (the grid and the box tests live
+      // there: a triangle at alpha, less alpha T, lies between the start box and this one).
+      tf.lo1 = tf.a1.cwiseMin(tf.b1).cwiseMin(tf.c1) - translation_;
+      tf.hi1 = tf.a1.cwiseMax(tf.b1).cwiseMax(tf.c1) - translation_;
+      const Vec3f bl = tf.lo0.cwiseMin(tf.lo1);
+      const Vec3f bh = tf.hi0.cwiseMax(tf.hi1);
+      pLo[facePart_[t]] = pLo[facePart_[t]].cwiseMin(bl);
+      pHi[facePart_[t]] = pHi[facePart_[t]].cwiseMax(bh);
+      int* cl = &triCellLo_[3 * t];
+      int* ch = &triCellHi_[3 * t];
+      for (int a = 0; a < 3; ++a) cl[a] = cellOf(bl[a], a), ch[a] = cellOf(bh[a], a);
+      for (int z = cl[2]; z <= ch[2]; ++z)
+        for (int y = cl[1]; y <= ch[1]; ++y)
+          for (int x = cl[0]; x <= ch[0]; ++x) ++count[(z * dims_[1] + y) * dims_[0] + x];
     }
-    for (int z = triCellLo_[3 * t + 2]; z <= triCellHi_[3 * t + 2]; ++z)
-      for (int y = triCellLo_[3 * t + 1]; y <= triCellHi_[3 * t + 1]; ++y)
-        for (int x = triCellLo_[3 * t]; x <= triCellHi_[3 * t]; ++x)
-          ++cellStart_[(z * dims_[1] + y) * dims_[0] + x + 1];
+  });
+  partLo_.assign(partCount_, Vec3f::Constant(std::numeric_limits<float>::max()));
+  partHi_.assign(partCount_, Vec3f::Constant(-std::numeric_limits<float>::max()));
+  for (int c = 0; c < kGridChunks; ++c) {
+    for (int p = 0; p < partCount_; ++p) {
+      partLo_[p] = partLo_[p].cwiseMin(chunkPartLo_[static_cast<std::size_t>(c) * partCount_ + p]);
+      partHi_[p] = partHi_[p].cwiseMax(chunkPartHi_[static_cast<std::size_t>(c) * partCount_ + p]);
+    }
   }
-  for (int c = 0; c < nCells; ++c) cellStart_[c + 1] += cellStart_[c];
-  cellEntries_.resize(cellStart_[nCells]);
-  cellParts_.assign(nCells, 0u);
+  // CSR offsets; each chunk's count becomes its first slot in the cell (chunk order within
+  // a cell, so triangles stay in increasing order).
+  cellStart_.resize(nCells + 1);
+  int total = 0;
+  for (int cell = 0; cell < nCells; ++cell) {
+    cellStart_[cell] = total;
+    for (int c = 0; c < kGridChunks; ++c) {
+      int& k = chunkCount_[static_cast<std::size_t>(c) * nCells + cell];
+      const int m = k;
+      k = total;
+      total += m;
+    }
+  }
+  cellStart_[nCells] = total;
+  cellEntries_.resize(total);
+  forChunks([&](int c) {
+    int* cursor = chunkCount_.data() + static_cast<std::size_t>(c) * nCells;
+    for (int t = chunkBegin(nTri, c); t < chunkBegin(nTri, c + 1); ++t) {
+      const TriangleFrame& tf = triFrame_[t];
+      CellEntry e;
+      for (int a = 0; a < 3; ++a) {
+        e.lo[a] = std::min(tf.lo0[a], tf.lo1[a]);
+        e.hi[a] = std::max(tf.hi0[a], tf.hi1[a]);
+      }
+      e.tri = t;
+      e.partBit = 1u << (facePart_[t] & 31);
+      const int* cl = &triCellLo_[3 * t];
+      const int* ch = &triCellHi_[3 * t];
+      for (int z = cl[2]; z <= ch[2]; ++z)
+        for (int y = cl[1]; y <= ch[1]; ++y)
+          for (int x = cl[0]; x <= ch[0]; ++x)
+            cellEntries_[cursor[(z * dims_[1] + y) * dims_[0] + x]++] = e;
+    }
+  });
+  // Part bits per cell, then those of each cell's 3 x 3 x 3 neighbourhood (three separable
+  // dilations, each parallel over z slabs).
+  cellParts_.resize(nCells);
   cellPartsNear_.resize(nCells);
-  // Fill with a running cursor per cell, triangles in increasing order.
-  std::vector<int>& cursor = fillCursor_;
-  cursor.assign(cellStart_.begin(), cellStart_.end() - 1);
-  for (int t = 0; t < nTri; ++t) {
-    const TriangleFrame& tf = triFrame_[t];
-    CellEntry e;
-    for (int a = 0; a < 3; ++a) {
-      e.lo[a] = std::min(tf.lo0[a], tf.lo1[a]);
-      e.hi[a] = std::max(tf.hi0[a], tf.hi1[a]);
+  fillMask_.resize(nCells);
+  const int nx = dims_[0], ny = dims_[1], nz = dims_[2];
+  auto forSlabs = [&](const auto& f) {
+    tbb::parallel_for(tbb::blocked_range<int>(0, nz, 1), [&](const tbb::blocked_range<int>& r) {
+      for (int z = r.begin(); z != r.end(); ++z) f(z);
+    });
+  };
+  forSlabs([&](int z) {
+    for (int cell = z * nx * ny; cell < (z + 1) * nx * ny; ++cell) {
+      unsigned bits = 0u;
+      for (int i = cellStart_[cell]; i < cellStart_[cell + 1]; ++i) bits |= cellEntries_[i].partBit;
+      cellParts_[cell] = bits;
     }
-    e.tri = t;
-    e.partBit = 1u << (facePart_[t] & 31);
-    for (int z = triCellLo_[3 * t + 2]; z <= triCellHi_[3 * t + 2]; ++z)
-      for (int y = triCellLo_[3 * t + 1]; y <= triCellHi_[3 * t + 1]; ++y)
-        for (int x = triCellLo_[3 * t]; x <= triCellHi_[3 * t]; ++x)
-          {
-            const int c = (z * dims_[1] + y) * dims_[0] + x;
-            cellEntries_[cursor[c]++] = e;
-            cellParts_[c] |= e.partBit;
-          }
-  }
-  // Part bits of each cell's 3 x 3 x 3 neighbourhood: three separable dilations.
-  std::vector<unsigned>& near = cellPartsNear_;
-  near = cellParts_;
-  const int step[3] = {1, dims_[0], dims_[0] * dims_[1]};
-  std::vector<unsigned>& tmp = fillMask_;
-  for (int a = 0; a < 3; ++a) {
-    tmp = near;
-    for (int c = 0; c < nCells; ++c) {
-      const int i = (c / step[a]) % dims_[a];
-      if (i > 0) near[c] |= tmp[c - step[a]];
-      if (i + 1 < dims_[a]) near[c] |= tmp[c + step[a]];
+  });
+  unsigned* a = cellParts_.data();  // source of the next dilation
+  unsigned* b = fillMask_.data();   // its destination
+  forSlabs([&](int z) {  // along x
+    for (int y = 0; y < ny; ++y) {
+      const int row = (z * ny + y) * nx;
+      for (int x = 0; x < nx; ++x) {
+        unsigned m = a[row + x];
+        if (x > 0) m |= a[row + x - 1];
+        if (x + 1 < nx) m |= a[row + x + 1];
+        b[row + x] = m;
+      }
     }
-  }
+  });
+  std::swap(a, b);
+  b = cellPartsNear_.data();
+  forSlabs([&](int z) {  // along y
+    for (int y = 0; y < ny; ++y) {
+      const int row = (z * ny + y) * nx;
+      for (int x = 0; x < nx; ++x) {
+        unsigned m = a[row + x];
+        if (y > 0) m |= a[row - nx + x];
+        if (y + 1 < ny) m |= a[row + nx + x];
+        b[row + x] = m;
+      }
+    }
+  });
+  a = cellPartsNear_.data();
+  b = fillMask_.data();
+  forSlabs([&](int z) {  // along z
+    const int slab = nx * ny;
+    for (int i = z * slab; i < (z + 1) * slab; ++i) {
+      unsigned m = a[i];
+      if (z > 0) m |= a[i - slab];
+      if (z + 1 < nz) m |= a[i + slab];
+      b[i] = m;
+    }
+  });
+  cellPartsNear_.swap(fillMask_);
 }
 
 int BodyCollider::search(const Vec3f& p, float alpha, Vec3f& bary, int hint) const {

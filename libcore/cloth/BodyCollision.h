@@ -237,7 +237,11 @@ class BodyCollider {
   std::vector<TriangleFrame> triFrame_;
   std::vector<Vec3f> partLo_, partHi_;  ///< per part, the box of its swept boxes
   Vec3f translation_ = Vec3f::Zero();  ///< the body's mean displacement over the frame
-  std::vector<int> fillCursor_;
+  /// The grid is built in this many fixed chunks of the triangles (in parallel, merged in
+  /// chunk order: the same grid for any thread count).
+  static constexpr int kGridChunks = 8;
+  std::vector<int> chunkCount_;                 ///< per chunk and cell: count, then cursor
+  std::vector<Vec3f> chunkPartLo_, chunkPartHi_;  ///< per chunk and part: box
 
   // Per cloth vertex.
   // Contacts, slot-major (slot k of vertex v at k * vertices + v), nearest first.
