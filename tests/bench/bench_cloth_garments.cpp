@@ -17,6 +17,7 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
 
 #include "body/DefaultBody.h"
@@ -33,6 +34,36 @@ namespace {
 using namespace simulcap;
 
 using Scene = bench::GarmentWalkScene;
+using Clock = std::chrono::steady_clock;
+
+/// Splits a frame's time into the body collider's beginFrame (grid, walks, discovery) and
+/// the steps: hooks placed before and after the collider in a ClothHookPair.
+struct FrameSplit {
+  struct Before {
+    Clock::time_point start;
+    void beginFrame(ClothSolver&) { start = Clock::now(); }
+    void beforeStep(ClothSolver&, int) {}
+    void afterStep(ClothSolver&, int) {}
+    void endFrame(ClothSolver&) {}
+  };
+  struct After {
+    const Before* before = nullptr;
+    Clock::time_point stepsStart;
+    double beginSeconds = 0.0, stepSeconds = 0.0;
+    void beginFrame(ClothSolver&) {
+      stepsStart = Clock::now();
+      beginSeconds += std::chrono::duration<double>(stepsStart - before->start).count();
+    }
+    void beforeStep(ClothSolver&, int) {}
+    void afterStep(ClothSolver&, int) {}
+    void endFrame(ClothSolver&) {
+      stepSeconds += std::chrono::duration<double>(Clock::now() - stepsStart).count();
+    }
+  };
+  Before before;
+  After after;
+  FrameSplit() { after.before = &before; }
+};
 const Scene& scene() { return bench::garmentWalkScene(); }
 
 void BM_ClothFrame_TShirtTrousers_DefaultBodyWalk(benchmark::State& state) {
@@ -51,20 +82,28 @@ void BM_ClothFrame_TShirtTrousers_DefaultBodyWalk(benchmark::State& state) {
     return;
   }
   const int n = static_cast<int>(sc.bodyFrames.size());
+  FrameSplit split;
   int frame = 0, direction = 1;  // walk forward, then back (no jump at the end)
   for (auto _ : state) {
     if (frame + direction < 0 || frame + direction >= n) direction = -direction;
     frame += direction;
     collider.setBodyPositions(sc.bodyFrames[frame]);
-    solver.advanceFrame(collider);
+    ClothHookPair<FrameSplit::Before, BodyCollider> timed{split.before, collider};
+    ClothHookPair<decltype(timed), FrameSplit::After> hooks{timed, split.after};
+    solver.advanceFrame(hooks);
     benchmark::DoNotOptimize(solver.state().x.data());
   }
+  // Per frame: the collider's beginFrame and the 100 steps (springs, integration and the
+  // per-step collision together), in ms.
+  state.counters["begin_frame_ms"] = 1e3 * split.after.beginSeconds / state.iterations();
+  state.counters["steps_ms"] = 1e3 * split.after.stepSeconds / state.iterations();
   const double steps = static_cast<double>(state.iterations()) * params.stepsPerFrame;
   state.counters["springs_per_s"] =
       benchmark::Counter(steps * solver.springsPerStep(), benchmark::Counter::kIsRate);
   state.counters["cloth_vertices"] = solver.vertexCount();
   state.counters["contacts"] = static_cast<double>(collider.contactCount());
   state.counters["researches_per_frame"] = static_cast<double>(collider.researchesLastFrame());
+  state.counters["rewalks_per_frame"] = static_cast<double>(collider.rewalksLastFrame());
   state.counters["kinetic_J"] = solver.energy().kinetic;
 }
 BENCHMARK(BM_ClothFrame_TShirtTrousers_DefaultBodyWalk)
