@@ -363,7 +363,8 @@ void BodyCollider::buildGrid() {
         e.hi[a] = std::max(tf.hi0[a], tf.hi1[a]);
       }
       e.tri = t;
-      e.partBit = 1u << (facePart_[t] & 31);
+      e.part = static_cast<unsigned short>(facePart_[t] & 31);
+      e.rest = 0;
       const int* cl = &triCellLo_[3 * t];
       const int* ch = &triCellHi_[3 * t];
       for (int z = cl[2]; z <= ch[2]; ++z)
@@ -385,8 +386,18 @@ void BodyCollider::buildGrid() {
   };
   forSlabs([&](int z) {
     for (int cell = z * nx * ny; cell < (z + 1) * nx * ny; ++cell) {
+      CellEntry* first = cellEntries_.data() + cellStart_[cell];
+      CellEntry* last = cellEntries_.data() + cellStart_[cell + 1];
+      // Group by part, keeping the triangle order within a part (a deterministic order).
+      std::stable_sort(first, last,
+                       [](const CellEntry& a, const CellEntry& b) { return a.part < b.part; });
       unsigned bits = 0u;
-      for (int i = cellStart_[cell]; i < cellStart_[cell + 1]; ++i) bits |= cellEntries_[i].partBit;
+      for (CellEntry* e = last; e != first;) {  // from the back: the rest of each group
+        --e;
+        const bool groupEnd = e + 1 == last || e[1].part != e->part;
+        e->rest = groupEnd ? 0 : static_cast<unsigned short>(std::min(65535, e[1].rest + 1));
+        bits |= e->partBit();
+      }
       cellParts_[cell] = bits;
     }
   });
@@ -657,15 +668,18 @@ void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha, bool discove
           if (!(cellParts_[cell] & want)) continue;
           for (int i = cellStart_[cell]; want && i < cellStart_[cell + 1]; ++i) {
             const CellEntry& e = cellEntries_[i];
-            if (!(e.partBit & want)) continue;
+            if (!(e.partBit() & want)) {
+              i += e.rest;  // past this part's group
+              continue;
+            }
             float g2 = 0.0f;
             for (int a = 0; a < 3; ++a) {
               const float g = std::max({e.lo[a] - pm[a], pm[a] - e.hi[a], 0.0f});
               g2 += g * g;
             }
             if (g2 > rho2) continue;
-            seed[__builtin_ctz(e.partBit)] = e.tri;
-            want &= ~e.partBit;
+            seed[e.part] = e.tri;
+            want &= ~e.partBit();
           }
         }
     for (int bit = 0; bit < 32; ++bit) {

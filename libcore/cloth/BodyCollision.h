@@ -221,11 +221,15 @@ class BodyCollider {
   std::vector<unsigned> fillMask_;          ///< scratch of the dilation
   std::vector<int> triCellLo_, triCellHi_;  // 3 ints each per triangle
   /// A grid entry: the triangle's box swept over the frame, copied into the cell lists so
-  /// that a query reads them in sequence.
+  /// that a query reads them in sequence. A cell's entries are grouped by part (parts in
+  /// increasing order, triangles in increasing order within a part), so the discovery skips
+  /// the group of a part it does not look for in one jump.
   struct CellEntry {
     float lo[3], hi[3];
     int tri;
-    unsigned partBit;  ///< 1 << (part mod 32)
+    unsigned short part;  ///< part mod 32
+    unsigned short rest;  ///< entries after this one in its group (at most 65535)
+    unsigned partBit() const { return 1u << part; }
   };
   /// Per triangle, contiguous: corners at the frame start and end, and its box at the end
   /// (the box at alpha lies within the interpolation of the two boxes).
