@@ -794,9 +794,18 @@ void BodyCollider::afterStepRange(ClothSolver& s, int step, int begin, int end, 
     const int count = m == kTwoContacts ? 2 : 1;
     Vec4f p[kMaxContacts], nrm[kMaxContacts];
     float d[kMaxContacts];
+    bool clearOfAll = true;
     for (int k = 0; k < count; ++k) {
       p[k] = c[k]->p0 + alpha * c[k]->dp;
       nrm[k] = c[k]->n0 + alpha * c[k]->dn;
+      // Most tested vertices are farther than the thickness: (x - p) . n~ >= thickness
+      // |n~| with the unnormalised n~ needs no square root (a zero n~ never acts).
+      const float len2 = nrm[k].squaredNorm();
+      const float side = (x - p[k]).dot(nrm[k]);
+      clearOfAll = clearOfAll && !(len2 > 0.0f && !(side > 0.0f && side * side >= thick * thick * len2));
+    }
+    if (clearOfAll) continue;
+    for (int k = 0; k < count; ++k) {
       const float len2 = nrm[k].squaredNorm();
       nrm[k] *= len2 > 0.0f ? 1.0f / std::sqrt(len2) : 0.0f;
       d[k] = len2 > 0.0f ? (x - p[k]).dot(nrm[k]) : thick;
