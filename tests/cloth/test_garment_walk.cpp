@@ -12,7 +12,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
+
+#include <tbb/task_arena.h>
 
 #include "GarmentWalkScene.h"
 #include "cloth/Garment.h"
@@ -112,6 +115,33 @@ TEST(GarmentWalk, NoClothVertexEndsAFrameDeeperThanTwoMillimetresInsideTheBody) 
               n - 1, deep, -1000 * worst, pinched, static_cast<double>(multi) / (n - 1));
   EXPECT_EQ(deep, 0);
   EXPECT_GT(multi, 0);
+}
+
+TEST(GarmentWalk, OneAndTwoThreadsGiveIdenticalResults) {
+  // The whole collider on a moving, five-part body (grid built in chunks, walks,
+  // discovery, re-searches and re-walks inside the vertex pass): bit for bit the same.
+  const bench::GarmentWalkScene& sc = bench::garmentWalkScene();
+  auto run = [&](int threads) {
+    tbb::task_arena arena(threads);
+    std::vector<Vec3f> out;
+    long rewalks = 0;
+    arena.execute([&] {
+      bench::DressedWalk walk = bench::dressedWalk(sc);
+      for (int frame = 1; frame <= 12; ++frame) {
+        walk.collider.setBodyPositions(sc.bodyFrames[frame]);
+        walk.solver.advanceFrame(walk.collider);
+        rewalks += walk.collider.rewalksLastFrame();
+      }
+      out = walk.solver.positions();
+    });
+    EXPECT_GT(rewalks, 0);  // the in-step paths ran
+    return out;
+  };
+  const std::vector<Vec3f> a = run(1), b = run(2);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(std::memcmp(a[i].data(), b[i].data(), sizeof(float) * 3), 0) << i;
+  }
 }
 
 }  // namespace
