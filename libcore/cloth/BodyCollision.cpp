@@ -388,9 +388,10 @@ void BodyCollider::buildGrid() {
     for (int cell = z * nx * ny; cell < (z + 1) * nx * ny; ++cell) {
       CellEntry* first = cellEntries_.data() + cellStart_[cell];
       CellEntry* last = cellEntries_.data() + cellStart_[cell + 1];
-      // Group by part, keeping the triangle order within a part (a deterministic order).
-      std::stable_sort(first, last,
-                       [](const CellEntry& a, const CellEntry& b) { return a.part < b.part; });
+      // Group by part, keeping the triangle order within a part (a deterministic order);
+      // a body whose faces come part by part is grouped already (no sort, no allocation).
+      auto byPart = [](const CellEntry& a, const CellEntry& b) { return a.part < b.part; };
+      if (!std::is_sorted(first, last, byPart)) std::stable_sort(first, last, byPart);
       unsigned bits = 0u;
       for (CellEntry* e = last; e != first;) {  // from the back: the rest of each group
         --e;
