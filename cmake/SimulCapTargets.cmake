@@ -70,3 +70,17 @@ function(simulcap_synth_fixture name preset seed)
   add_test(NAME fixture.${name}.cleanup COMMAND ${CMAKE_COMMAND} -E rm -rf ${dir})
   set_tests_properties(fixture.${name}.cleanup PROPERTIES FIXTURES_CLEANUP ${name})
 endfunction()
+
+# simulcap_folder_tests(DEPS ...): every test_*.cpp of the calling folder becomes its own
+# GoogleTest binary (simulcap_test, named after the file), with SIMULCAP_CMU_DIR pointing at
+# the project's CMU clips. New test files need no edit of the folder's CMakeLists.txt.
+function(simulcap_folder_tests)
+  cmake_parse_arguments(F "" "" "DEPS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+  foreach(src ${sources})
+    get_filename_component(name ${src} NAME_WE)
+    simulcap_test(${name} SOURCES ${src} DEPS ${F_DEPS})
+    target_compile_definitions(${name} PRIVATE
+      SIMULCAP_CMU_DIR="${PROJECT_SOURCE_DIR}/datasets/body/cmu")
+  endforeach()
+endfunction()

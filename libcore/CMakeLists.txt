@@ -20,7 +20,7 @@ target_compile_definitions(simulcap_stage PRIVATE SIMULCAP_VERSION="${PROJECT_VE
 
 simulcap_glob(MESH_SRC mesh)
 simulcap_module(simulcap_mesh SOURCES ${MESH_SRC}
-  PUBLIC_DEPS simulcap_base Eigen3::Eigen)
+  PUBLIC_DEPS simulcap_base Eigen3::Eigen PRIVATE_DEPS CGAL::CGAL)
 
 simulcap_glob(CAMERA_SRC camera)
 simulcap_module(simulcap_camera SOURCES ${CAMERA_SRC}
@@ -53,7 +53,7 @@ simulcap_module(simulcap_body SOURCES ${BODY_SRC}
 
 simulcap_glob(CLOTH_SRC cloth)
 simulcap_module(simulcap_cloth SOURCES ${CLOTH_SRC}
-  PUBLIC_DEPS simulcap_base simulcap_mesh simulcap_body Eigen3::Eigen PRIVATE_DEPS TBB::tbb CGAL::CGAL)
+  PUBLIC_DEPS simulcap_base simulcap_mesh simulcap_body Eigen3::Eigen PRIVATE_DEPS TBB::tbb)
 # -ffp-contract=off: no fused multiply-add, so the kernels round alike in every build and
 # on every CPU (ClothKernels.cpp picks AVX-512, AVX2 or SSE2 at run time). The loops
 # vectorise only if sqrt need not set errno and a select may evaluate both arms (no FP
@@ -68,15 +68,18 @@ if(CLOTH_SRC)
   if(SIMULCAP_NATIVE)
     target_compile_definitions(simulcap_cloth PRIVATE SIMULCAP_CLOTH_NO_CLONES)
   endif()
-  # CGAL's CMake adds -frounding-math to every user of CGAL::CGAL; under it GCC treats sqrt
-  # as a call that may read the rounding mode and vectorises no loop that contains one.
-  # The per-step kernels use no CGAL, so they are compiled without it.
-  set_source_files_properties(
-    ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothKernels.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothXpbd.cpp
-    ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothSolver.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cloth/BodyCollision.cpp
-    ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothCcd.cpp
-    TARGET_DIRECTORY simulcap_cloth PROPERTIES COMPILE_OPTIONS -fno-rounding-math)
+  # The module does not use CGAL: CGAL's CMake adds -frounding-math to its users, under
+  # which GCC treats sqrt as a call that may read the rounding mode and vectorises no loop
+  # that contains one (the kernels lost 5x that way). CGAL users live in libcore/garment
+  # and libcore/mesh.
 endif()
+
+# garment: garment construction from the body's part labels, binding to the body's skinning
+# and dressing on a posed body (CGAL: remeshing, AABB trees, inside tests).
+simulcap_glob(GARMENT_SRC garment)
+simulcap_module(simulcap_garment SOURCES ${GARMENT_SRC}
+  PUBLIC_DEPS simulcap_base simulcap_mesh simulcap_body simulcap_cloth Eigen3::Eigen opencv_core
+  PRIVATE_DEPS TBB::tbb CGAL::CGAL)
 
 # eval: the metric kernels every report shares (point-to-mesh, chamfer, visibility split,
 # MPJPE / PA-MPJPE, per-label IoU).

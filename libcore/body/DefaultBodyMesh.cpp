@@ -1,9 +1,6 @@
 #include "body/DefaultBodyMesh.h"
 
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/remesh.h>
-#include <CGAL/Polygon_mesh_processing/self_intersections.h>
-#include <CGAL/Surface_mesh.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tools/VolumeToMesh.h>
@@ -15,49 +12,21 @@
 #include <utility>
 
 #include "body/DefaultBody.h"
+#include "mesh/CgalSurface.h"
+#include "mesh/MeshChecks.h"
 
 namespace simulcap {
 
 namespace {
 
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-using CgalMesh = CGAL::Surface_mesh<Kernel::Point_3>;
+using cgal_surface::Kernel;
+using CgalMesh = cgal_surface::Surface;
 
 CgalMesh toCgal(const std::vector<Eigen::Vector3d>& vertices, const std::vector<Vec3i>& faces) {
-  CgalMesh mesh;
-  std::vector<CgalMesh::Vertex_index> ids;
-  ids.reserve(vertices.size());
-  for (const auto& v : vertices)
-    ids.push_back(mesh.add_vertex(Kernel::Point_3(v.x(), v.y(), v.z())));
-  for (const Vec3i& f : faces) {
-    if (mesh.add_face(ids[f[0]], ids[f[1]], ids[f[2]]) == CgalMesh::null_face()) {
-      throw std::runtime_error("default body: non-manifold triangle while building the mesh");
-    }
-  }
-  return mesh;
+  return cgal_surface::toSurface(vertices, faces, "default body");
 }
 
 }  // namespace
-
-bool meshSelfIntersects(const std::vector<Vec3f>& vertices, const std::vector<Vec3i>& faces) {
-  std::vector<Eigen::Vector3d> v(vertices.size());
-  for (std::size_t i = 0; i < v.size(); ++i) v[i] = vertices[i].cast<double>();
-  const CgalMesh mesh = toCgal(v, faces);
-  return CGAL::Polygon_mesh_processing::does_self_intersect(mesh);
-}
-
-std::vector<std::pair<int, int>> meshSelfIntersections(const std::vector<Vec3f>& vertices,
-                                                       const std::vector<Vec3i>& faces) {
-  std::vector<Eigen::Vector3d> v(vertices.size());
-  for (std::size_t i = 0; i < v.size(); ++i) v[i] = vertices[i].cast<double>();
-  const CgalMesh mesh = toCgal(v, faces);
-  std::vector<std::pair<CgalMesh::Face_index, CgalMesh::Face_index>> pairs;
-  CGAL::Polygon_mesh_processing::self_intersections(mesh, std::back_inserter(pairs));
-  std::vector<std::pair<int, int>> out;
-  for (const auto& [a, b] : pairs) out.emplace_back(static_cast<int>(a), static_cast<int>(b));
-  std::sort(out.begin(), out.end());
-  return out;
-}
 
 namespace default_body {
 

@@ -92,9 +92,10 @@ inline void scatter(const float* px, const float* py, const float* pz, const int
 
 /// sqrt(x) for x >= 0 from + - * only: Newton's method on 1/sqrt(x) from the classic
 /// bit-level first guess, then one correction of x / sqrt(x); within 1 ulp of the correctly
-/// rounded root (84 % exact). The module inherits -frounding-math from CGAL, under which GCC
-/// treats sqrtf as a call that reads the rounding mode and then vectorises no loop that
-/// contains it; this one vectorises and rounds alike in every clone.
+/// rounded root (84 % exact). Written when the module inherited -frounding-math from CGAL
+/// (GCC then treats sqrtf as a call that reads the rounding mode and vectorises no loop that
+/// contains it; the module no longer links CGAL); kept because the XPBD results are
+/// defined with it. It vectorises and rounds alike in every clone.
 inline float sqrtNewton(float x) {
   std::int32_t i;
   std::memcpy(&i, &x, sizeof i);

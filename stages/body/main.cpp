@@ -12,7 +12,7 @@
 #include "body/DefaultBody.h"
 #include "body/PosePrior.h"
 #include "body/Retarget.h"
-#include "cloth/GarmentPreview.h"
+#include "garment/GarmentPreview.h"
 #include "io/GlbIO.h"
 #include "io/PlyIO.h"
 #include "io/PngIO.h"

@@ -49,8 +49,8 @@
 #include "cloth/ClothParams.h"
 #include "cloth/ClothShapes.h"
 #include "cloth/ClothSolver.h"
-#include "cloth/Garment.h"
-#include "cloth/GarmentDressing.h"
+#include "garment/Garment.h"
+#include "garment/GarmentDressing.h"
 
 namespace {
 

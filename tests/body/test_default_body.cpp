@@ -13,6 +13,7 @@
 #include "TempDir.h"
 #include "body/BodyModelIO.h"
 #include "body/DefaultBody.h"
+#include "mesh/MeshChecks.h"
 #include "body/Kinematics.h"
 #include "io/PngIO.h"
 #include "render/MeshPreview.h"

@@ -13,6 +13,7 @@
 #include "body/BodyModelIO.h"
 #include "body/BodyPerturbation.h"
 #include "body/DefaultBody.h"
+#include "mesh/MeshChecks.h"
 #include "body/Kinematics.h"
 #include "body/Retarget.h"
 #include "body/SynthMotion.h"

@@ -19,7 +19,7 @@ target_compile_definitions(test_body_cli PRIVATE
 add_dependencies(test_body_cli simulcap-body)
 
 simulcap_test(test_synth_cli SOURCES test_synth_cli.cpp
-              DEPS simulcap_io simulcap_eval simulcap_cloth simulcap_render opencv_imgcodecs)
+              DEPS simulcap_io simulcap_eval simulcap_garment simulcap_render opencv_imgcodecs)
 target_compile_definitions(test_synth_cli PRIVATE
   SIMULCAP_CMU_DIR="${PROJECT_SOURCE_DIR}/datasets/body/cmu")
 add_dependencies(test_synth_cli simulcap-synth simulcap-inspect)
@@ -27,7 +27,7 @@ add_dependencies(test_synth_cli simulcap-synth simulcap-inspect)
 # The shared synthetic sequences (fixtures of tests/CMakeLists.txt), checked against their
 # own ground truth.
 simulcap_test(test_synth_tiny SOURCES test_synth_tiny.cpp FIXTURE synth-tiny
-              DEPS simulcap_io simulcap_eval simulcap_cloth simulcap_render opencv_imgcodecs)
+              DEPS simulcap_io simulcap_eval simulcap_garment simulcap_render opencv_imgcodecs)
 add_dependencies(test_synth_tiny simulcap-synth simulcap-inspect)
 simulcap_test(test_synth_short SOURCES test_synth_short.cpp FIXTURE synth-short
               DEPS simulcap_io simulcap_body)

@@ -12,7 +12,7 @@
 
 #include "CliTest.h"
 #include "cloth/ClothModel.h"
-#include "cloth/Garment.h"
+#include "garment/Garment.h"
 #include "eval/PointToMesh.h"
 #include "io/PlyIO.h"
 #include "io/RgbdSequence.h"

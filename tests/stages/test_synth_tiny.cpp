@@ -14,7 +14,7 @@
 #include "SynthChecks.h"
 #include "SynthFixture.h"
 #include "cloth/ClothModel.h"
-#include "cloth/Garment.h"
+#include "garment/Garment.h"
 #include "eval/PointToMesh.h"
 #include "io/PlyIO.h"
 #include "io/RgbdSequence.h"

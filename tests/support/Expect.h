@@ -8,7 +8,11 @@
 #include <iterator>
 #include <string>
 
+#include <cstring>
+#include <vector>
+
 #include "base/Error.h"
+#include "mesh/TriMesh.h"
 
 namespace simulcap::test {
 
@@ -37,6 +41,15 @@ std::string expectInputError(F&& f, const std::filesystem::path& file,
   }
   ADD_FAILURE() << "no InputError for " << file;
   return {};
+}
+
+/// @brief Expects @p a and @p b to hold the same points bit for bit (e.g. a simulation
+/// run on 1 and on 2 threads), naming the first index that differs.
+inline void expectBitIdentical(const std::vector<Vec3f>& a, const std::vector<Vec3f>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(std::memcmp(a[i].data(), b[i].data(), sizeof(float) * 3), 0) << "point " << i;
+  }
 }
 
 }  // namespace simulcap::test

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "body/BodyModel.h"
+#include "mesh/MeshQueries.h"  // signedDistanceToClosedMesh and the other queries it used to declare
 #include "mesh/TriMesh.h"
 
 namespace simulcap {
@@ -52,28 +53,5 @@ std::vector<Vec3f> restBodyVertices(const BodyModel& body, const Eigen::VectorXd
 /// non-positive edge length; std::runtime_error if the construction fails.
 TriMesh makeGarment(const BodyModel& body, const Eigen::VectorXd& beta, GarmentType type,
                     const GarmentOptions& options = {});
-
-/// @brief Signed distance of each point to a closed, consistently oriented triangle
-/// mesh: positive outside, negative inside (CGAL AABB tree and ray parity).
-std::vector<double> signedDistanceToClosedMesh(const TriMesh& closedMesh,
-                                               const std::vector<Vec3f>& points);
-
-/// @brief The closest point of a triangle mesh to a query point, its face, and (when asked)
-/// whether the query lies inside the closed mesh.
-struct ClosestMeshPoint {
-  Vec3f point = Vec3f::Zero();
-  int face = -1;
-  bool inside = false;
-};
-
-/// @brief closestPoint of every query on @p mesh (CGAL AABB tree; with @p insideTest the
-/// mesh must be closed and consistently oriented: ray parity). One tree per call.
-std::vector<ClosestMeshPoint> closestPointsOnMesh(const TriMesh& mesh,
-                                                  const std::vector<Vec3f>& points,
-                                                  bool insideTest);
-
-/// @brief Boundary loops of a mesh as vertex index cycles (a vertex on two loops is
-/// visited by both); empty for a closed mesh.
-std::vector<std::vector<int>> meshBoundaryLoops(const TriMesh& mesh);
 
 }  // namespace simulcap

@@ -12,13 +12,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <limits>
 
 #include <tbb/task_arena.h>
 
+#include "Expect.h"
 #include "GarmentWalkScene.h"
-#include "cloth/Garment.h"
+#include "garment/Garment.h"
 
 namespace simulcap {
 namespace {
@@ -137,11 +137,7 @@ TEST(GarmentWalk, OneAndTwoThreadsGiveIdenticalResults) {
     EXPECT_GT(rewalks, 0);  // the in-step paths ran
     return out;
   };
-  const std::vector<Vec3f> a = run(1), b = run(2);
-  ASSERT_EQ(a.size(), b.size());
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    ASSERT_EQ(std::memcmp(a[i].data(), b[i].data(), sizeof(float) * 3), 0) << i;
-  }
+  test::expectBitIdentical(run(1), run(2));
 }
 
 }  // namespace

@@ -1,9 +1,9 @@
-#include "cloth/GarmentPreview.h"
+#include "garment/GarmentPreview.h"
 
 #include <utility>
 
 #include "body/BodyMesh.h"
-#include "cloth/Garment.h"
+#include "garment/Garment.h"
 
 namespace simulcap {
 

@@ -1,4 +1,4 @@
-#include "cloth/GarmentDressing.h"
+#include "garment/GarmentDressing.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include "base/Error.h"
 #include "cloth/BodyCollision.h"
 #include "cloth/ClothSolver.h"
-#include "cloth/Garment.h"
+#include "garment/Garment.h"
 #include "config/Config.h"
 
 // The CGAL queries live in Garment.cpp (closestPointsOnMesh): one translation unit

@@ -16,7 +16,7 @@
 #include "body/BodyMesh.h"
 #include "body/DefaultBody.h"
 #include "cloth/ClothModel.h"
-#include "cloth/Garment.h"
+#include "garment/Garment.h"
 
 namespace simulcap {
 namespace {

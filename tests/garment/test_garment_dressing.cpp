@@ -16,8 +16,8 @@
 #include "cloth/ClothModel.h"
 #include "cloth/ClothParams.h"
 #include "cloth/ClothSolver.h"
-#include "cloth/Garment.h"
-#include "cloth/GarmentDressing.h"
+#include "garment/Garment.h"
+#include "garment/GarmentDressing.h"
 
 namespace {
 

@@ -1,13 +1,11 @@
-#include "cloth/Garment.h"
+#include "garment/Garment.h"
 
 #include <CGAL/AABB_face_graph_triangle_primitive.h>
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/compute_normal.h>
 #include <CGAL/Polygon_mesh_processing/remesh.h>
 #include <CGAL/Side_of_triangle_mesh.h>
-#include <CGAL/Surface_mesh.h>
 
 #include <algorithm>
 #include <cmath>
@@ -22,48 +20,25 @@
 #include "body/Kinematics.h"
 #include "body/Skeleton.h"
 #include "cloth/ClothModel.h"
+#include "mesh/CgalSurface.h"
 
 namespace simulcap {
 namespace {
 
 namespace PMP = CGAL::Polygon_mesh_processing;
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-using Point = Kernel::Point_3;
-using CgalMesh = CGAL::Surface_mesh<Point>;
+using cgal_surface::Kernel;
+using cgal_surface::Point;
+using CgalMesh = cgal_surface::Surface;
 using Primitive = CGAL::AABB_face_graph_triangle_primitive<CgalMesh>;
 using AabbTree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
 
 constexpr double kPi = 3.14159265358979323846;
 
 CgalMesh toCgal(const std::vector<Vec3f>& vertices, const std::vector<Vec3i>& faces) {
-  CgalMesh m;
-  std::vector<CgalMesh::Vertex_index> vi;
-  vi.reserve(vertices.size());
-  for (const Vec3f& v : vertices) vi.push_back(m.add_vertex(Point(v.x(), v.y(), v.z())));
-  for (const Vec3i& f : faces) {
-    if (m.add_face(vi[f[0]], vi[f[1]], vi[f[2]]) == CgalMesh::null_face()) {
-      throw std::runtime_error("garment: non-manifold face while building the surface");
-    }
-  }
-  return m;
+  return cgal_surface::toSurface(vertices, faces, "garment");
 }
 
-TriMesh fromCgal(CgalMesh& m) {
-  m.collect_garbage();
-  TriMesh out;
-  out.vertices.reserve(m.number_of_vertices());
-  for (auto v : m.vertices()) {
-    const Point& p = m.point(v);
-    out.vertices.emplace_back(float(p.x()), float(p.y()), float(p.z()));
-  }
-  for (auto f : m.faces()) {
-    Vec3i t;
-    int k = 0;
-    for (auto v : CGAL::vertices_around_face(m.halfedge(f), m)) t[k++] = int(v.idx());
-    out.faces.push_back(t);
-  }
-  return out;
-}
+TriMesh fromCgal(CgalMesh& m) { return cgal_surface::fromSurface(m); }
 
 JointPositions restJointsOf(const BodyModel& body, const std::vector<Vec3f>& rest) {
   JointPositions j;
@@ -447,69 +422,6 @@ TriMesh makeGarment(const BodyModel& body, const Eigen::VectorXd& beta, GarmentT
     throw std::runtime_error(std::string("makeGarment(") + garmentTypeName(type) + "): " + problem);
   }
   return out;
-}
-
-std::vector<double> signedDistanceToClosedMesh(const TriMesh& closedMesh,
-                                               const std::vector<Vec3f>& points) {
-  CgalMesh m = toCgal(closedMesh.vertices, closedMesh.faces);
-  AabbTree tree(faces(m).first, faces(m).second, m);
-  tree.accelerate_distance_queries();
-  CGAL::Side_of_triangle_mesh<CgalMesh, Kernel> side(tree);
-  std::vector<double> out;
-  out.reserve(points.size());
-  for (const Vec3f& v : points) {
-    const Point p(v.x(), v.y(), v.z());
-    const double d = std::sqrt(tree.squared_distance(p));
-    out.push_back(side(p) == CGAL::ON_BOUNDED_SIDE ? -d : d);
-  }
-  return out;
-}
-
-std::vector<ClosestMeshPoint> closestPointsOnMesh(const TriMesh& mesh,
-                                                  const std::vector<Vec3f>& points,
-                                                  bool insideTest) {
-  CgalMesh m = toCgal(mesh.vertices, mesh.faces);
-  AabbTree tree(faces(m).first, faces(m).second, m);
-  tree.accelerate_distance_queries();
-  std::optional<CGAL::Side_of_triangle_mesh<CgalMesh, Kernel>> side;
-  if (insideTest) side.emplace(tree);
-  std::vector<ClosestMeshPoint> out(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const Point p(points[i].x(), points[i].y(), points[i].z());
-    const auto [c, face] = tree.closest_point_and_primitive(p);
-    out[i].point = Vec3f(float(c.x()), float(c.y()), float(c.z()));
-    out[i].face = static_cast<int>(face.idx());
-    out[i].inside = insideTest && (*side)(p) == CGAL::ON_BOUNDED_SIDE;
-  }
-  return out;
-}
-
-std::vector<std::vector<int>> meshBoundaryLoops(const TriMesh& mesh) {
-  // directed boundary half-edges: an edge (a, b) of a face with no (b, a) in any face
-  std::map<std::pair<int, int>, int> directed;
-  for (const Vec3i& f : mesh.faces) {
-    for (int k = 0; k < 3; ++k) ++directed[{f[k], f[(k + 1) % 3]}];
-  }
-  std::multimap<int, int> next;  // boundary half-edge b -> a (reversed, as a border walk)
-  for (const auto& [e, c] : directed) {
-    if (!directed.count({e.second, e.first})) next.emplace(e.first, e.second);
-  }
-  std::vector<std::vector<int>> loops;
-  while (!next.empty()) {
-    auto it = next.begin();
-    std::vector<int> loop{it->first};
-    int cur = it->second;
-    next.erase(it);
-    while (cur != loop.front()) {
-      loop.push_back(cur);
-      auto n = next.find(cur);
-      if (n == next.end()) break;  // open chain (non-manifold input)
-      cur = n->second;
-      next.erase(n);
-    }
-    loops.push_back(loop);
-  }
-  return loops;
 }
 
 }  // namespace simulcap
