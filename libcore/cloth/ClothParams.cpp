@@ -89,6 +89,11 @@ ClothParams ClothParams::fromConfig(const Config& config, const std::string& mat
   return p;
 }
 
+ClothParams ClothParams::forMaterial(const std::string& name) {
+  static const Config defaults = Config::loadDefaults(Config::defaultDirectory() / "default.jsonc");
+  return fromConfig(defaults, name);
+}
+
 double ClothParams::arealDensity() const {
   const double h = referenceEdgeM;
   return vertexMassKg / (std::sqrt(3.0) / 2.0 * h * h);

@@ -64,6 +64,12 @@ struct ClothParams {
   /// is given. Unknown names and out-of-range values throw UsageError naming the key.
   static ClothParams fromConfig(const Config& config, const std::string& material = "");
 
+  /// @brief fromConfig on the project's defaults (configs/default.jsonc: the paper's
+  /// constants, Sec. 5) with material @p name ("soft", "middle", "hard"): what tests,
+  /// benchmarks and tools use instead of copying k and w. The defaults file is read once
+  /// per process; UsageError for an unknown name.
+  static ClothParams forMaterial(const std::string& name);
+
   /// @brief Areal density rho (kg/m^2) that gives m_ref per vertex on a regular
   /// (equilateral, valence-6) mesh of edge referenceEdgeM: each vertex owns a third of
   /// its six triangles, sqrt(3)/2 h^2, so rho = m_ref / (sqrt(3)/2 h^2)

@@ -22,13 +22,7 @@ namespace {
 
 using namespace simulcap;
 
-ClothParams hardParams() {
-  ClothParams p;
-  p.material = "hard";
-  p.stretchK = 1300.0f;
-  p.torsionW = 0.1f;
-  return p;
-}
+ClothParams hardParams() { return ClothParams::forMaterial("hard"); }
 
 /// The sheet in the vertical plane y = 0, top row at z = 1.4 m, pinned; it starts with a
 /// slight sway so the hinges are not all at rest.

@@ -203,10 +203,7 @@ void BM_ClothFrame_TwoSheetsOnSphere_WithLayerCcd(benchmark::State& state) {
                               static_cast<std::size_t>(state.range(0)));
   const float r = 0.15f;
   const TriMesh sphere = makeUvSphere(Vec3f::Zero(), r, 16, 32);
-  ClothParams p;
-  p.material = "soft";
-  p.stretchK = 300.0f;
-  p.torsionW = 0.01f;
+  const ClothParams p = ClothParams::forMaterial("soft");
   TriMesh both = makeClothGrid(18, 18, 0.02f, Vec3f(-0.18f, -0.18f, r + 0.01f));
   const TriMesh top = makeClothGrid(18, 18, 0.02f, Vec3f(-0.17f, -0.17f, r + 0.02f));
   const int nb = static_cast<int>(both.vertices.size());

@@ -107,10 +107,7 @@ struct SleeveScene {
     return out;
   }
   ClothParams params() const {
-    ClothParams p;
-    p.material = "middle";
-    p.stretchK = 800.0f;
-    p.torsionW = 0.05f;
+    ClothParams p = ClothParams::forMaterial("middle");
     p.gravity = 0.0f;  // only the arm moves the cloth
     return p;
   }
@@ -369,11 +366,7 @@ struct StackScene {
     for (const Vec3i& f : top.faces) both.faces.push_back(f + Vec3i::Constant(bottomVertices));
   }
   ClothParams params() const {
-    ClothParams p;
-    p.material = "soft";
-    p.stretchK = 300.0f;
-    p.torsionW = 0.01f;
-    return p;
+    return ClothParams::forMaterial("soft");
   }
   /// Top vertices not farther from the sphere's centre than the bottom sheet along the ray
   /// through them (the top sheet fell through the bottom one).

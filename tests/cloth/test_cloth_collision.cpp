@@ -28,11 +28,7 @@ namespace simulcap {
 namespace {
 
 ClothParams materialParams(const std::string& material) {
-  ClothParams p;
-  p.material = material;
-  if (material == "soft") p.stretchK = 300.0f, p.torsionW = 0.01f;
-  if (material == "hard") p.stretchK = 1300.0f, p.torsionW = 0.1f;
-  return p;
+  return ClothParams::forMaterial(material);
 }
 
 /// A capsule of radius @p r around the x axis, cylinder length @p len, centred at 0: a UV

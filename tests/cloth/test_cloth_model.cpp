@@ -239,6 +239,17 @@ TEST(ClothParams, ReadsTheClothSection) {
   EXPECT_EQ(p.stepsForFrameInterval(1.0 / 30.0), 101);
   EXPECT_EQ(p.stepsForFrameInterval(1.0 / 60.0), 51);
   EXPECT_EQ(p.stepsForFrameInterval(1e-6), 1);
+  // forMaterial reads the same defaults; the struct's compiled defaults mirror them.
+  const ClothParams m = ClothParams::forMaterial("hard"), d;
+  EXPECT_EQ(m.stretchK, hard.stretchK);
+  EXPECT_EQ(m.torsionW, hard.torsionW);
+  EXPECT_EQ(ClothParams::forMaterial("middle").stretchK, d.stretchK);
+  EXPECT_EQ(ClothParams::forMaterial("middle").torsionW, d.torsionW);
+  EXPECT_EQ(p.dt, d.dt);
+  EXPECT_EQ(p.damping, d.damping);
+  EXPECT_EQ(p.vertexMassKg, d.vertexMassKg);
+  EXPECT_EQ(p.torsionLeverFloor, d.torsionLeverFloor);
+  EXPECT_THROW(ClothParams::forMaterial("silk"), UsageError);
 }
 
 TEST(CollisionParams, ReadTheirConfigSectionsAndRejectBadValues) {

@@ -24,11 +24,7 @@ constexpr double kPi = 3.14159265358979323846;
 
 /// The paper's constants (material "middle", dt 0.33 ms, damping F = -0.1 v).
 ClothParams paperParams(const std::string& material = "middle") {
-  ClothParams p;
-  p.material = material;
-  if (material == "soft") p.stretchK = 300.0f, p.torsionW = 0.01f;
-  if (material == "hard") p.stretchK = 1300.0f, p.torsionW = 0.1f;
-  return p;
+  return ClothParams::forMaterial(material);
 }
 
 /// No damping, no gravity.

@@ -35,10 +35,7 @@ using Vec3d = Eigen::Vector3d;
 
 /// The paper's constants (dt 0.33 ms, damping F = -0.1 v), integrator XPBD.
 ClothParams xpbdParams(const std::string& material = "middle") {
-  ClothParams p;
-  p.material = material;
-  if (material == "soft") p.stretchK = 300.0f, p.torsionW = 0.01f;
-  if (material == "hard") p.stretchK = 1300.0f, p.torsionW = 0.1f;
+  ClothParams p = ClothParams::forMaterial(material);
   p.integrator = ClothIntegrator::kXpbd;
   return p;
 }

@@ -67,10 +67,7 @@ struct DressedWalk {
 };
 
 inline DressedWalk dressedWalk(const GarmentWalkScene& sc) {
-  ClothParams params;  // the paper's defaults (config "cloth")
-  params.material = "middle";
-  params.stretchK = 800.0f;
-  params.torsionW = 0.05f;
+  const ClothParams params = ClothParams::forMaterial("middle");  // the paper's defaults
   DressedWalk d{ClothSolver(ClothModel::fromMesh(sc.garments, params.arealDensity(),
                                                  "shirt+trousers"),
                             params),
