@@ -74,7 +74,10 @@ if(CLOTH_SRC)
   set_source_files_properties(
     ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothKernels.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothXpbd.cpp
     ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothSolver.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cloth/BodyCollision.cpp
-    ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothCcd.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothCcd.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cloth/CcdKernels.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothContactCache.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothContactSearch.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothImpactResponse.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cloth/ClothLayerTopology.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/cloth/LayerDistanceBounds.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cloth/LayerInversions.cpp
     TARGET_DIRECTORY simulcap_cloth PROPERTIES COMPILE_OPTIONS -fno-rounding-math)
 endif()
 

@@ -51,6 +51,7 @@
 #include "cloth/ClothSolver.h"
 #include "cloth/Garment.h"
 #include "cloth/GarmentDressing.h"
+#include "cloth/LayerInversions.h"
 
 namespace {
 
@@ -128,7 +129,8 @@ void BM_ClothFrame_TShirtTrousers_DefaultBodyWalk_WithLayerCcd(benchmark::State&
   // The dressing (body collision only) leaves the garments interpenetrating where they
   // overlap: repair that, then settle 10 more frames with both colliders (untimed).
   const std::pair<int, int> dressed = shirtOverAndInsideTrousers(solver, sc.shirtVertices);
-  const int repairs = layers.resolveInversions(solver);
+  const int repairs =
+      resolveLayerInversions(solver, layers.topology(), ccdParams.eta, ccdParams.layerOrderMinCos);
   for (int f = 0; f < 10; ++f) solver.advanceFrame(hooksSettle);
   TimedLayers timed{layers};
   ClothHookPair<BodyCollider, TimedLayers> hooks{collider, timed};

@@ -467,7 +467,7 @@ TEST(ClothCcd, SolverVertexDoesNotTunnelThroughAPinnedTriangle) {
   }
   free.step();
   EXPECT_LT(free.position(3).z(), -0.04f);  // tunnelled
-  ClothSelfCollider ccd(guarded);
+  ClothLayerCollider ccd(guarded);
   guarded.step();
   ccd.afterStep(guarded, 0);
   EXPECT_GT(guarded.position(3).z(), 0.0f);
@@ -523,8 +523,8 @@ TEST(ClothCcd, TwoLayersOnASphereStayOrdered) {
   for (const Vec3i& f : top.faces) both.faces.push_back(f + Vec3i::Constant(nb));
   ClothSolver s(ClothModel::fromMesh(both, p.arealDensity()), p);
   BodyCollider body(sphere.faces, sphere.vertices);
-  ClothSelfCollider layers(s);
-  ClothHookPair<BodyCollider, ClothSelfCollider> hooks{body, layers};
+  ClothLayerCollider layers(s);
+  ClothHookPair<BodyCollider, ClothLayerCollider> hooks{body, layers};
   int violations = 0, inside = 0;
   for (int frame = 0; frame < 30; ++frame) {  // the top lands on the bottom in frame 2
     s.advanceFrame(hooks);
