@@ -49,6 +49,7 @@
 #include "cloth/ClothParams.h"
 #include "cloth/ClothShapes.h"
 #include "cloth/ClothSolver.h"
+#include "cloth/LayerInversions.h"
 #include "garment/Garment.h"
 #include "garment/GarmentDressing.h"
 
@@ -128,7 +129,8 @@ void BM_ClothFrame_TShirtTrousers_DefaultBodyWalk_WithLayerCcd(benchmark::State&
   // The dressing (body collision only) leaves the garments interpenetrating where they
   // overlap: repair that, then settle 10 more frames with both colliders (untimed).
   const std::pair<int, int> dressed = shirtOverAndInsideTrousers(solver, sc.shirtVertices);
-  const int repairs = layers.resolveInversions(solver);
+  const int repairs =
+      resolveLayerInversions(solver, layers.topology(), ccdParams.eta, ccdParams.layerOrderMinCos);
   for (int f = 0; f < 10; ++f) solver.advanceFrame(hooksSettle);
   TimedLayers timed{layers};
   ClothHookPair<BodyCollider, TimedLayers> hooks{collider, timed};
