@@ -142,7 +142,59 @@ inline float wrapAngle(float d) {
   return d < -kClothPi ? d + 2.0f * kClothPi : d;
 }
 
-/// @brief Signed dihedral angle alpha of the hinge (x0, x1; x2, x3) as defined above.
+/// @brief One hinge on scalar lanes: the geometry that the per-hinge loops (ClothKernels.cpp,
+/// the XPBD constraint in ClothXpbd.cpp) and the reference gradient below share, written
+/// once. In: the edge e = x1 - x0 and the wings a = x2 - x0, b = x3 - x0. Out: N1 = e x a,
+/// N2 = b x e, their squared norms, |e| and 1/|e| (|e|^2 at least 1e-24), the signed angle
+/// alpha = atan2(-|e| (N1 . b), N1 . N2) (the definition above: (N1 x N2) . e = -|e|^2
+/// (N1 . b), both arguments divided by |e| > 0), and s2, s3 of the gradient:
+///   grad_2 = -|e| N1 / |N1|^2,  grad_3 = -|e| N2 / |N2|^2,
+///   grad_1 = -(s2 grad_2 + s3 grad_3),  grad_0 = -(grad_1 + grad_2 + grad_3).
+/// How grad_2 and grad_3 are divided out is the caller's (hingeWingFactors, or the force
+/// kernel's single division under the lever floor).
+struct HingeLane {
+  float n1x, n1y, n1z, n2x, n2y, n2z;
+  float n1sq, n2sq;  ///< |N1|^2, |N2|^2 (not clamped)
+  float el, invEl;   ///< |e|, 1 / |e|
+  float alpha;       ///< signed dihedral angle, in (-pi, pi]
+  float s2, s3;      ///< s_k = (x_k - x0) . e / |e|^2
+};
+
+inline HingeLane hingeLane(float ex, float ey, float ez, float ax, float ay, float az, float bx,
+                           float by, float bz) {
+  HingeLane h;
+  h.n1x = ey * az - ez * ay, h.n1y = ez * ax - ex * az, h.n1z = ex * ay - ey * ax;
+  h.n2x = by * ez - bz * ey, h.n2y = bz * ex - bx * ez, h.n2z = bx * ey - by * ex;
+  const float e2raw = ex * ex + ey * ey + ez * ez;
+  const float e2 = e2raw > 1e-24f ? e2raw : 1e-24f;
+  h.el = std::sqrt(e2);
+  h.invEl = 1.0f / h.el;
+  const float sinTerm = -h.el * (h.n1x * bx + h.n1y * by + h.n1z * bz);
+  const float cosTerm = h.n1x * h.n2x + h.n1y * h.n2y + h.n1z * h.n2z;
+  h.alpha = fastAtan2(sinTerm, cosTerm);
+  h.n1sq = h.n1x * h.n1x + h.n1y * h.n1y + h.n1z * h.n1z;
+  h.n2sq = h.n2x * h.n2x + h.n2y * h.n2y + h.n2z * h.n2z;
+  const float inv2 = h.invEl * h.invEl;
+  h.s2 = (ax * ex + ay * ey + az * ez) * inv2;
+  h.s3 = (bx * ex + by * ey + bz * ez) * inv2;
+  return h;
+}
+
+/// @brief The wing factors r2 = -|e| / |N1|^2, r3 = -|e| / |N2|^2 (grad_2 = r2 N1,
+/// grad_3 = r3 N2), collapsed faces clamped at |N|^2 = 1e-24.
+inline void hingeWingFactors(const HingeLane& h, float& r2, float& r3) {
+  r2 = -h.el / (h.n1sq > 1e-24f ? h.n1sq : 1e-24f);
+  r3 = -h.el / (h.n2sq > 1e-24f ? h.n2sq : 1e-24f);
+}
+
+/// @brief hingeLane of the hinge (x0, x1; x2, x3).
+inline HingeLane hingeLane(const Vec3f& x0, const Vec3f& x1, const Vec3f& x2, const Vec3f& x3) {
+  const Vec3f e = x1 - x0, a = x2 - x0, b = x3 - x0;
+  return hingeLane(e.x(), e.y(), e.z(), a.x(), a.y(), a.z(), b.x(), b.y(), b.z());
+}
+
+/// @brief Signed dihedral angle alpha of the hinge (x0, x1; x2, x3), the definition above
+/// as written (the rest angles; hingeLane computes the same angle in the loops' form).
 inline float dihedralAngle(const Vec3f& x0, const Vec3f& x1, const Vec3f& x2, const Vec3f& x3) {
   const Vec3f e = x1 - x0;
   const Vec3f n1 = e.cross(x2 - x0);
@@ -164,19 +216,14 @@ inline float leverFloorScale(float normalSq1, float normalSq2, float floor1, flo
 inline void dihedralAngleGradient(const Vec3f& x0, const Vec3f& x1, const Vec3f& x2,
                                   const Vec3f& x3, Vec3f grad[4], float minNormalSq1 = 0.0f,
                                   float minNormalSq2 = 0.0f) {
-  const Vec3f e = x1 - x0;
-  const Vec3f n1 = e.cross(x2 - x0);
-  const Vec3f n2 = (x3 - x0).cross(e);
-  const float e2 = std::max(e.squaredNorm(), 1e-24f);
-  const float el = std::sqrt(e2);
-  const float s2 = (x2 - x0).dot(e) / e2;
-  const float s3 = (x3 - x0).dot(e) / e2;
-  const float lambda =
-      leverFloorScale(n1.squaredNorm(), n2.squaredNorm(), minNormalSq1, minNormalSq2);
-  grad[2] = (-el * lambda / std::max(n1.squaredNorm(), 1e-24f)) * n1;
-  grad[3] = (-el * lambda / std::max(n2.squaredNorm(), 1e-24f)) * n2;
-  grad[0] = -(1.0f - s2) * grad[2] - (1.0f - s3) * grad[3];
-  grad[1] = -s2 * grad[2] - s3 * grad[3];
+  const HingeLane h = hingeLane(x0, x1, x2, x3);
+  const float lambda = leverFloorScale(h.n1sq, h.n2sq, minNormalSq1, minNormalSq2);
+  float r2, r3;
+  hingeWingFactors(h, r2, r3);
+  grad[2] = (lambda * r2) * Vec3f(h.n1x, h.n1y, h.n1z);
+  grad[3] = (lambda * r3) * Vec3f(h.n2x, h.n2y, h.n2z);
+  grad[1] = -(h.s2 * grad[2] + h.s3 * grad[3]);
+  grad[0] = -(grad[1] + grad[2] + grad[3]);
 }
 
 /// @brief Torsion forces F_k = -w wrap(alpha - alpha0) grad_k alpha on the hinge's four

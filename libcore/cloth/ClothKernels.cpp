@@ -4,88 +4,18 @@
 #include <cmath>
 
 #include "cloth/ClothForces.h"
+#include "cloth/ClothSimd.h"
 
-#if defined(__SSE__)
-#include <xmmintrin.h>
-#endif
-
-// On x86-64 Linux the three kernels are compiled for AVX-512, AVX2 and the SSE2 baseline
-// and the loader picks the widest the CPU has (GCC/Clang function multiversioning). The
-// module is built with -ffp-contract=off, so no clone fuses a multiply-add and all of them
-// round identically: results do not depend on the CPU's vector width either.
-#if defined(__x86_64__) && defined(__linux__) && (defined(__GNUC__) || defined(__clang__)) && \
-    !defined(SIMULCAP_CLOTH_NO_CLONES)
-#define SIMULCAP_CLOTH_CLONES \
-  __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-#else
-#define SIMULCAP_CLOTH_CLONES
-#endif
+// The three kernels are compiled for AVX-512, AVX2 and the SSE2 baseline and the loader
+// picks the widest the CPU has (SIMULCAP_CLOTH_CLONES, ClothSimd.h).
 
 namespace simulcap {
 
-namespace {
-
-/// Elements per inner batch: their vertices are gathered into small local SoA arrays (in
-/// L1), one branch-free loop of fixed length over the batch does the math (vectorised),
-/// and the results are written back. A short last batch is padded with copies of its last
-/// element, computed and discarded.
-constexpr int kBatch = 64;
-
-/// Copies x, y, z of the positions x[idx[0..3]] into px[0..3], py[0..3], pz[0..3] (a 4x4
-/// transpose of four float4 loads where SSE is available).
-inline void gather4(const Vec4f* x, const int* idx, float* px, float* py, float* pz) {
-#if defined(__SSE__)
-  __m128 r0 = _mm_load_ps(x[idx[0]].data());
-  __m128 r1 = _mm_load_ps(x[idx[1]].data());
-  __m128 r2 = _mm_load_ps(x[idx[2]].data());
-  __m128 r3 = _mm_load_ps(x[idx[3]].data());
-  _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
-  _mm_store_ps(px, r0);
-  _mm_store_ps(py, r1);
-  _mm_store_ps(pz, r2);
-#else
-  for (int k = 0; k < 4; ++k) {
-    const Vec4f& q = x[idx[k]];
-    px[k] = q[0], py[k] = q[1], pz[k] = q[2];
-  }
-#endif
-}
-
-/// Writes (fx[k], fy[k], fz[k], 0) to forces[dst[k]] for k = 0..3 (the inverse
-/// transpose), and its negation to forces[neg[k]] if @p neg is given.
-inline void scatter4(const float* fx, const float* fy, const float* fz, Vec4f* forces,
-                     const int* dst, const int* neg = nullptr) {
-#if defined(__SSE__)
-  __m128 r0 = _mm_load_ps(fx);
-  __m128 r1 = _mm_load_ps(fy);
-  __m128 r2 = _mm_load_ps(fz);
-  __m128 r3 = _mm_setzero_ps();
-  _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
-  _mm_store_ps(forces[dst[0]].data(), r0);
-  _mm_store_ps(forces[dst[1]].data(), r1);
-  _mm_store_ps(forces[dst[2]].data(), r2);
-  _mm_store_ps(forces[dst[3]].data(), r3);
-  if (neg) {
-    const __m128 z = _mm_setzero_ps();
-    _mm_store_ps(forces[neg[0]].data(), _mm_sub_ps(z, r0));
-    _mm_store_ps(forces[neg[1]].data(), _mm_sub_ps(z, r1));
-    _mm_store_ps(forces[neg[2]].data(), _mm_sub_ps(z, r2));
-    _mm_store_ps(forces[neg[3]].data(), _mm_sub_ps(z, r3));
-  }
-#else
-  for (int k = 0; k < 4; ++k) {
-    const Vec4f f(fx[k], fy[k], fz[k], 0.0f);
-    forces[dst[k]] = f;
-    if (neg) forces[neg[k]] = Vec4f::Zero() - f;
-  }
-#endif
-}
-
-/// Element index of batch lane i: lanes past the last element repeat it (computed,
-/// then discarded), so the math loops always run kBatch lanes.
-inline int lane(int base, int i, int n) { return base + (i < n ? i : n - 1); }
-
-}  // namespace
+using cloth_simd::gather4;
+using cloth_simd::kBatch;
+using cloth_simd::lane;
+using cloth_simd::scatter;
+using cloth_simd::scatter4;
 
 SIMULCAP_CLOTH_CLONES
 void evalStretchSprings(const StretchSprings& springs, const ClothIncidence& incidence,
@@ -188,45 +118,30 @@ void evalTorsionSprings(const TorsionSprings& hinges, const ClothIncidence& inci
     for (int i = 0; i < kBatch; ++i) {
       const float x0 = p[0][i], y0 = p[1][i], z0 = p[2][i];
       const float ex = p[3][i] - x0, ey = p[4][i] - y0, ez = p[5][i] - z0;    // e = x1 - x0
-      const float ax = p[6][i] - x0, ay = p[7][i] - y0, az = p[8][i] - z0;    // a = x2 - x0
-      const float bx = p[9][i] - x0, by = p[10][i] - y0, bz = p[11][i] - z0;  // b = x3 - x0
-      // N1 = e x a, N2 = b x e
-      const float n1x = ey * az - ez * ay, n1y = ez * ax - ex * az, n1z = ex * ay - ey * ax;
-      const float n2x = by * ez - bz * ey, n2y = bz * ex - bx * ez, n2z = bx * ey - by * ex;
-      const float e2raw = ex * ex + ey * ey + ez * ez;
-      const float e2 = e2raw > 1e-24f ? e2raw : 1e-24f;
-      const float el = std::sqrt(e2);
-      const float invEl = 1.0f / el;
-      // alpha = atan2((N1 x N2) . e, |e| N1 . N2); (N1 x N2) . e = -|e|^2 (N1 . b), so
-      // alpha = atan2(-|e| (N1 . b), N1 . N2) (both arguments divided by |e| > 0).
-      const float sinTerm = -el * (n1x * bx + n1y * by + n1z * bz);
-      const float cosTerm = n1x * n2x + n1y * n2y + n1z * n2z;
-      const float moment = w * wrapAngle(fastAtan2(sinTerm, cosTerm) - restAngle[i]);
-      const float n1raw = n1x * n1x + n1y * n1y + n1z * n1z;
-      const float n2raw = n2x * n2x + n2y * n2y + n2z * n2z;
+      const HingeLane h = hingeLane(ex, ey, ez, p[6][i] - x0, p[7][i] - y0, p[8][i] - z0,
+                                    p[9][i] - x0, p[10][i] - y0, p[11][i] - z0);
+      const float moment = w * wrapAngle(h.alpha - restAngle[i]);
       // Lever floor (ClothForces.h): the whole gradient scaled by lambda = min(1, |N1|^2 /
       // f1, |N2|^2 / f2), so a crushed face is no stiffer than 1/gamma^2 times at rest and
       // the hinge stays torque free.
-      const float q1 = n1raw * floor1[i], q2 = n2raw * floor2[i];
+      const float q1 = h.n1sq * floor1[i], q2 = h.n2sq * floor2[i];
       const float q = q1 < q2 ? q1 : q2;
       const float lambda = q < 1.0f ? q : 1.0f;
-      const float n1sq = n1raw > 1e-18f ? n1raw : 1e-18f;
-      const float n2sq = n2raw > 1e-18f ? n2raw : 1e-18f;
-      const float inv2 = invEl * invEl;
-      const float s2 = (ax * ex + ay * ey + az * ez) * inv2;
-      const float s3 = (bx * ex + by * ey + bz * ez) * inv2;
-      // F_2 = -M grad_2 = M |e| N1 / |N1|^2, F_3 likewise (one division for both);
-      // F_1 = -s2 F_2 - s3 F_3 and F_0 = -(1 - s2) F_2 - (1 - s3) F_3 = -(F_1 + F_2 + F_3).
-      const float r = lambda * moment * el / (n1sq * n2sq);
-      const float c2 = r * n2sq;
-      const float c3 = r * n1sq;
-      const float f2x = c2 * n1x, f2y = c2 * n1y, f2z = c2 * n1z;
-      const float f3x = c3 * n2x, f3y = c3 * n2y, f3z = c3 * n2z;
-      const float f1x = -(s2 * f2x + s3 * f3x);
-      const float f1y = -(s2 * f2y + s3 * f3y);
-      const float f1z = -(s2 * f2z + s3 * f3z);
+      // F_k = -lambda M grad_k: F_2 = lambda M |e| N1 / |N1|^2 = c2 N1, F_3 = c3 N2 (one
+      // division for both; |N|^2 clamped at 1e-18 so that the product stays a normal
+      // float, harmless under the floor, which scales such a face's force to nothing),
+      // F_1 = -(s2 F_2 + s3 F_3), F_0 = -(F_1 + F_2 + F_3).
+      const float n1sq = h.n1sq > 1e-18f ? h.n1sq : 1e-18f;
+      const float n2sq = h.n2sq > 1e-18f ? h.n2sq : 1e-18f;
+      const float r = lambda * moment * h.el / (n1sq * n2sq);
+      const float c2 = r * n2sq, c3 = r * n1sq;
+      const float f2x = c2 * h.n1x, f2y = c2 * h.n1y, f2z = c2 * h.n1z;
+      const float f3x = c3 * h.n2x, f3y = c3 * h.n2y, f3z = c3 * h.n2z;
+      const float f1x = -(h.s2 * f2x + h.s3 * f3x);
+      const float f1y = -(h.s2 * f2y + h.s3 * f3y);
+      const float f1z = -(h.s2 * f2z + h.s3 * f3z);
       // The edge's stretching spring: t e on x0 and -t e on x1, t = (k/2)(1 - L/l).
-      const float t = halfK * stretch[i] * (1.0f - restLength[i] * invEl);
+      const float t = halfK * stretch[i] * (1.0f - restLength[i] * h.invEl);
       const float sx = t * ex, sy = t * ey, sz = t * ez;
       f[0][i] = sx - (f1x + f2x + f3x);
       f[1][i] = sy - (f1y + f2y + f3y);
@@ -241,16 +156,7 @@ void evalTorsionSprings(const TorsionSprings& hinges, const ClothIncidence& inci
       f[10][i] = f3y;
       f[11][i] = f3z;
     }
-    const int n4 = n & ~3;
-    for (int i = 0; i < n4; i += 4) {
-      for (int j = 0; j < 4; ++j)
-        scatter4(f[3 * j] + i, f[3 * j + 1] + i, f[3 * j + 2] + i, forces, ej[j] + i);
-    }
-    for (int i = n4; i < n; ++i) {
-      for (int j = 0; j < 4; ++j) {
-        forces[ej[j][i]] = Vec4f(f[3 * j][i], f[3 * j + 1][i], f[3 * j + 2][i], 0.0f);
-      }
-    }
+    for (int j = 0; j < 4; ++j) scatter(f[3 * j], f[3 * j + 1], f[3 * j + 2], forces, ej[j], n);
   }
 }
 

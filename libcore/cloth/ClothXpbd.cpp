@@ -15,21 +15,10 @@
 
 #include "base/Error.h"
 #include "cloth/ClothForces.h"
+#include "cloth/ClothSimd.h"
 
-#if defined(__SSE__)
-#include <xmmintrin.h>
-#endif
-
-// As in ClothKernels.cpp: the constraint kernels are compiled for AVX-512, AVX2 and the
-// SSE2 baseline and the loader picks the widest the CPU has; with -ffp-contract=off (the
-// module's flags) every clone rounds alike.
-#if defined(__x86_64__) && defined(__linux__) && (defined(__GNUC__) || defined(__clang__)) && \
-    !defined(SIMULCAP_CLOTH_NO_CLONES)
-#define SIMULCAP_XPBD_CLONES \
-  __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-#else
-#define SIMULCAP_XPBD_CLONES
-#endif
+// The constraint kernels are compiled for AVX-512, AVX2 and the SSE2 baseline
+// (SIMULCAP_CLOTH_CLONES, ClothSimd.h).
 
 namespace simulcap {
 
@@ -42,73 +31,9 @@ namespace simulcap {
 // the constraints would compute.
 namespace xpbd_detail {
 
-constexpr int kBatch = 64;
-
-/// Lane i of a batch of n elements from base: lanes past the end repeat the last element
-/// (computed, never written back).
-inline int lane(int base, int i, int n) { return base + (i < n ? i : n - 1); }
-
-/// px[0..3], py, pz, pw = the four lanes of x[idx[0..3]] (a 4x4 transpose where SSE is
-/// available).
-inline void gather4(const Vec4f* x, const int* idx, float* px, float* py, float* pz, float* pw) {
-#if defined(__SSE__)
-  __m128 r0 = _mm_load_ps(x[idx[0]].data());
-  __m128 r1 = _mm_load_ps(x[idx[1]].data());
-  __m128 r2 = _mm_load_ps(x[idx[2]].data());
-  __m128 r3 = _mm_load_ps(x[idx[3]].data());
-  _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
-  _mm_store_ps(px, r0);
-  _mm_store_ps(py, r1);
-  _mm_store_ps(pz, r2);
-  _mm_store_ps(pw, r3);
-#else
-  for (int k = 0; k < 4; ++k) {
-    const Vec4f& q = x[idx[k]];
-    px[k] = q[0], py[k] = q[1], pz[k] = q[2], pw[k] = q[3];
-  }
-#endif
-}
-
-/// Writes (px[i], py[i], pz[i], 0) to x[idx[i]] for the first @p n lanes (the inverse
-/// transpose for every full group of four).
-inline void scatter(const float* px, const float* py, const float* pz, const int* idx, int n,
-                    Vec4f* x) {
-  int i = 0;
-#if defined(__SSE__)
-  for (; i + 4 <= n; i += 4) {
-    __m128 r0 = _mm_load_ps(px + i);
-    __m128 r1 = _mm_load_ps(py + i);
-    __m128 r2 = _mm_load_ps(pz + i);
-    __m128 r3 = _mm_setzero_ps();
-    _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
-    _mm_store_ps(x[idx[i]].data(), r0);
-    _mm_store_ps(x[idx[i + 1]].data(), r1);
-    _mm_store_ps(x[idx[i + 2]].data(), r2);
-    _mm_store_ps(x[idx[i + 3]].data(), r3);
-  }
-#endif
-  for (; i < n; ++i) x[idx[i]] = Vec4f(px[i], py[i], pz[i], 0.0f);
-}
-
-/// sqrt(x) for x >= 0 from + - * only: Newton's method on 1/sqrt(x) from the classic
-/// bit-level first guess, then one correction of x / sqrt(x); within 1 ulp of the correctly
-/// rounded root (84 % exact). Written when the module inherited -frounding-math from CGAL
-/// (GCC then treats sqrtf as a call that reads the rounding mode and vectorises no loop that
-/// contains it; the module no longer links CGAL); kept because the XPBD results are
-/// defined with it. It vectorises and rounds alike in every clone.
-inline float sqrtNewton(float x) {
-  std::int32_t i;
-  std::memcpy(&i, &x, sizeof i);
-  i = 0x5f375a86 - (i >> 1);
-  float y;
-  std::memcpy(&y, &i, sizeof y);
-  const float hx = 0.5f * x;
-  y = y * (1.5f - hx * y * y);
-  y = y * (1.5f - hx * y * y);
-  y = y * (1.5f - hx * y * y);
-  const float r = x * y;
-  return r + 0.5f * y * (x - r * r);
-}
+using cloth_simd::gather4;
+using cloth_simd::kBatch;
+using cloth_simd::lane;
 
 /// One distance constraint C = l - L between (x0, y0, z0) and (x1, y1, z1) with inverse
 /// masses w0, w1 and compliance alpha~ (already divided by h^2): updates the two
@@ -119,7 +44,7 @@ inline void projectDistance(float x0, float y0, float z0, float x1, float y1, fl
                             float* d0y, float* d0z, float* d1x, float* d1y, float* d1z) {
   const float ex = x1 - x0, ey = y1 - y0, ez = z1 - z0;
   const float l2raw = ex * ex + ey * ey + ez * ez;
-  const float l = sqrtNewton(l2raw > 1e-24f ? l2raw : 1e-24f);
+  const float l = std::sqrt(l2raw > 1e-24f ? l2raw : 1e-24f);
   const float dl = (-(l - rest) - alphaTilde * lam) / (w0 + w1 + alphaTilde);
   lam += dl;
   const float s = dl / l;
@@ -131,7 +56,7 @@ inline void projectDistance(float x0, float y0, float z0, float x1, float y1, fl
 /// The stretch constraints at positions [begin, end) of one colour (only springs on no
 /// hinge's edge when the hinges carry theirs). The positions are xp + dx: the predicted
 /// positions (w lane: the inverse mass) and the corrections so far, which accumulate in dx.
-SIMULCAP_XPBD_CLONES
+SIMULCAP_CLOTH_CLONES
 void projectDistances(const int* v0, const int* v1, const float* rest, float* lambda, int begin,
                       int end, float alphaTilde, const Vec4f* xp, Vec4f* dx) {
   alignas(64) int idx[2][kBatch];
@@ -160,8 +85,8 @@ void projectDistances(const int* v0, const int* v1, const float* rest, float* la
                       p[5][i] + d[5][i], p[6][i] + d[6][i], p[3][i], p[7][i], len0[i], alphaTilde,
                       lam[i], &d[0][i], &d[1][i], &d[2][i], &d[4][i], &d[5][i], &d[6][i]);
     }
-    scatter(d[0], d[1], d[2], idx[0], n, dx);
-    scatter(d[4], d[5], d[6], idx[1], n, dx);
+    cloth_simd::scatter(d[0], d[1], d[2], dx, idx[0], n);
+    cloth_simd::scatter(d[4], d[5], d[6], dx, idx[1], n);
     if (lambda) {
       for (int i = 0; i < n; ++i) lambda[base + i] = lam[i];
     }
@@ -173,7 +98,7 @@ void projectDistances(const int* v0, const int* v1, const float* rest, float* la
 /// then the dihedral constraint C = wrap(alpha - alpha0) (ClothForces.h: the signed angle
 /// and the Bridson et al. 2003 gradient, with its clamps for collapsed faces). Positions
 /// xp + dx as above.
-SIMULCAP_XPBD_CLONES
+SIMULCAP_CLOTH_CLONES
 void projectHinges(const int* const* v, const float* restAngle, const float* edgeRest,
                    const float* edgeOn, float* lambdaH, float* lambdaS, int begin, int end,
                    float alphaH, float alphaS, const Vec4f* xp, Vec4f* dx) {
@@ -214,32 +139,17 @@ void projectHinges(const int* const* v, const float* restAngle, const float* edg
                   az = (p[10][i] + d[10][i]) - z0;
       const float bx = (p[12][i] + d[12][i]) - x0, by = (p[13][i] + d[13][i]) - y0,
                   bz = (p[14][i] + d[14][i]) - z0;
-      // N1 = e x a, N2 = b x e
-      const float n1x = ey * az - ez * ay, n1y = ez * ax - ex * az, n1z = ex * ay - ey * ax;
-      const float n2x = by * ez - bz * ey, n2y = bz * ex - bx * ez, n2z = bx * ey - by * ex;
-      const float e2raw = ex * ex + ey * ey + ez * ez;
-      const float e2 = e2raw > 1e-24f ? e2raw : 1e-24f;
-      const float el = sqrtNewton(e2);
-      // alpha = atan2((N1 x N2) . e, |e| N1 . N2) = atan2(-|e| (N1 . b), N1 . N2), since
-      // (N1 x N2) . e = -|e|^2 (N1 . b) (both arguments divided by |e| > 0).
-      const float sinTerm = -el * (n1x * bx + n1y * by + n1z * bz);
-      const float cosTerm = n1x * n2x + n1y * n2y + n1z * n2z;
-      const float c = wrapAngle(fastAtan2(sinTerm, cosTerm) - angle0[i]);
-      const float n1raw = n1x * n1x + n1y * n1y + n1z * n1z;
-      const float n2raw = n2x * n2x + n2y * n2y + n2z * n2z;
-      // grad_2 = -|e| N1 / |N1|^2, grad_3 = -|e| N2 / |N2|^2,
-      // grad_0 = -(1 - s2) grad_2 - (1 - s3) grad_3, grad_1 = -s2 grad_2 - s3 grad_3.
-      const float r2 = -el / (n1raw > 1e-24f ? n1raw : 1e-24f);
-      const float r3 = -el / (n2raw > 1e-24f ? n2raw : 1e-24f);
-      const float g2x = r2 * n1x, g2y = r2 * n1y, g2z = r2 * n1z;
-      const float g3x = r3 * n2x, g3y = r3 * n2y, g3z = r3 * n2z;
-      const float s2 = (ax * ex + ay * ey + az * ez) / e2;
-      const float s3 = (bx * ex + by * ey + bz * ez) / e2;
-      const float t2 = 1.0f - s2, t3 = 1.0f - s3;
-      const float g0x = -(t2 * g2x + t3 * g3x), g0y = -(t2 * g2y + t3 * g3y),
-                  g0z = -(t2 * g2z + t3 * g3z);
-      const float g1x = -(s2 * g2x + s3 * g3x), g1y = -(s2 * g2y + s3 * g3y),
-                  g1z = -(s2 * g2z + s3 * g3z);
+      const HingeLane h = hingeLane(ex, ey, ez, ax, ay, az, bx, by, bz);
+      const float c = wrapAngle(h.alpha - angle0[i]);
+      // grad_2 = r2 N1, grad_3 = r3 N2, grad_1 = -(s2 grad_2 + s3 grad_3),
+      // grad_0 = -(grad_1 + grad_2 + grad_3) (ClothForces.h).
+      float r2, r3;
+      hingeWingFactors(h, r2, r3);
+      const float g2x = r2 * h.n1x, g2y = r2 * h.n1y, g2z = r2 * h.n1z;
+      const float g3x = r3 * h.n2x, g3y = r3 * h.n2y, g3z = r3 * h.n2z;
+      const float g1x = -(h.s2 * g2x + h.s3 * g3x), g1y = -(h.s2 * g2y + h.s3 * g3y),
+                  g1z = -(h.s2 * g2z + h.s3 * g3z);
+      const float g0x = -(g1x + g2x + g3x), g0y = -(g1y + g2y + g3y), g0z = -(g1z + g2z + g3z);
       const float denom = w0 * (g0x * g0x + g0y * g0y + g0z * g0z) +
                           w1 * (g1x * g1x + g1y * g1y + g1z * g1z) +
                           w2 * (g2x * g2x + g2y * g2y + g2z * g2z) +
@@ -260,7 +170,8 @@ void projectHinges(const int* const* v, const float* restAngle, const float* edg
       d[13][i] += q3 * g3y;
       d[14][i] += q3 * g3z;
     }
-    for (int j = 0; j < 4; ++j) scatter(d[4 * j], d[4 * j + 1], d[4 * j + 2], idx[j], n, dx);
+    for (int j = 0; j < 4; ++j)
+      cloth_simd::scatter(d[4 * j], d[4 * j + 1], d[4 * j + 2], dx, idx[j], n);
     if (lambdaH) {
       for (int i = 0; i < n; ++i) lambdaH[base + i] = lamH[i];
     }
