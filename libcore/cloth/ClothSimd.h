@@ -62,6 +62,17 @@ inline void gather4(const Vec4f* x, const int* idx, float* px, float* py, float*
 #endif
 }
 
+/// The batch's float4 lanes of V element vertices: out[4 j + c][i] = lane c of
+/// x[idx[j][i]] for vertex j of lane i (c = 3: the w lane).
+template <int V>
+inline void gatherBatch(const Vec4f* x, const int (&idx)[V][kBatch], float (&out)[4 * V][kBatch]) {
+  for (int i = 0; i < kBatch; i += 4) {
+    for (int j = 0; j < V; ++j)
+      gather4(x, idx[j] + i, out[4 * j] + i, out[4 * j + 1] + i, out[4 * j + 2] + i,
+              out[4 * j + 3] + i);
+  }
+}
+
 /// Writes (fx[k], fy[k], fz[k], 0) to out[dst[k]] for k = 0..3, and its negation to
 /// out[neg[k]] if @p neg is given.
 inline void scatter4(const float* fx, const float* fy, const float* fz, Vec4f* out,

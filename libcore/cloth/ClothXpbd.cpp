@@ -31,7 +31,6 @@ namespace simulcap {
 // the constraints would compute.
 namespace xpbd_detail {
 
-using cloth_simd::gather4;
 using cloth_simd::kBatch;
 using cloth_simd::lane;
 
@@ -72,14 +71,8 @@ void projectDistances(const int* v0, const int* v1, const float* rest, float* la
       len0[i] = rest[c];
       lam[i] = lambda ? lambda[c] : 0.0f;
     }
-    for (int i = 0; i < kBatch; i += 4) {
-      for (int j = 0; j < 2; ++j) {
-        float* pj = p[4 * j];
-        float* dj = d[4 * j];
-        gather4(xp, idx[j] + i, pj + i, pj + kBatch + i, pj + 2 * kBatch + i, pj + 3 * kBatch + i);
-        gather4(dx, idx[j] + i, dj + i, dj + kBatch + i, dj + 2 * kBatch + i, dj + 3 * kBatch + i);
-      }
-    }
+    cloth_simd::gatherBatch(xp, idx, p);
+    cloth_simd::gatherBatch(dx, idx, d);
     for (int i = 0; i < kBatch; ++i) {
       projectDistance(p[0][i] + d[0][i], p[1][i] + d[1][i], p[2][i] + d[2][i], p[4][i] + d[4][i],
                       p[5][i] + d[5][i], p[6][i] + d[6][i], p[3][i], p[7][i], len0[i], alphaTilde,
@@ -117,14 +110,8 @@ void projectHinges(const int* const* v, const float* restAngle, const float* edg
       lamH[i] = lambdaH ? lambdaH[c] : 0.0f;
       lamS[i] = lambdaS ? lambdaS[c] : 0.0f;
     }
-    for (int i = 0; i < kBatch; i += 4) {
-      for (int j = 0; j < 4; ++j) {
-        float* pj = p[4 * j];
-        float* dj = d[4 * j];
-        gather4(xp, idx[j] + i, pj + i, pj + kBatch + i, pj + 2 * kBatch + i, pj + 3 * kBatch + i);
-        gather4(dx, idx[j] + i, dj + i, dj + kBatch + i, dj + 2 * kBatch + i, dj + 3 * kBatch + i);
-      }
-    }
+    cloth_simd::gatherBatch(xp, idx, p);
+    cloth_simd::gatherBatch(dx, idx, d);
     for (int i = 0; i < kBatch; ++i) {
       const float w0 = p[3][i], w1 = p[7][i], w2 = p[11][i], w3 = p[15][i];
       // The edge's stretch constraint (its inverse masses times on: 0 = no spring).
