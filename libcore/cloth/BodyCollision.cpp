@@ -324,27 +324,19 @@ void BodyCollider::searchVertex(int v, const Vec3f& x, float alpha, bool discove
     // whose swept box is within rho; the walk then finds that part's closest point.
     int seed[32];
     for (int i = 0; i < 32; ++i) seed[i] = -1;
-    int lo[3], hi[3];
-    bool inside = true;
-    for (int a = 0; a < 3; ++a) {
-      const float l = (pm[a] - rho - gridMin_[a]) * invCell_;
-      const float h = (pm[a] + rho - gridMin_[a]) * invCell_;
-      if (h < 0.0f || l >= static_cast<float>(dims_[a])) inside = false;
-      lo[a] = std::max(0, static_cast<int>(l));
-      hi[a] = std::min(dims_[a] - 1, static_cast<int>(h));
-    }
+    int c[6];
+    const bool inside = grid_.cellRange(pm, pm, rho, c);
     // The part bits near the vertex's cell first: most vertices have no other part in reach.
-    int home[3];
-    for (int a = 0; a < 3; ++a)
-      home[a] = std::clamp(static_cast<int>((pm[a] - gridMin_[a]) * invCell_), 0, dims_[a] - 1);
-    want &= inside ? cellPartsNear_[(home[2] * dims_[1] + home[1]) * dims_[0] + home[0]] : 0u;
-    for (int z = lo[2]; want && inside && z <= hi[2]; ++z)
-      for (int y = lo[1]; want && y <= hi[1]; ++y)
-        for (int xx = lo[0]; want && xx <= hi[0]; ++xx) {
-          const int cell = (z * dims_[1] + y) * dims_[0] + xx;
+    const int home = grid_.index(grid_.clampedCell(pm[0], 0), grid_.clampedCell(pm[1], 1),
+                                 grid_.clampedCell(pm[2], 2));
+    want &= inside ? cellPartsNear_[home] : 0u;
+    for (int z = c[2]; want && inside && z <= c[5]; ++z)
+      for (int y = c[1]; want && y <= c[4]; ++y)
+        for (int xx = c[0]; want && xx <= c[3]; ++xx) {
+          const int cell = grid_.index(xx, y, z);
           if (!(cellParts_[cell] & want)) continue;
-          for (int i = cellStart_[cell]; want && i < cellStart_[cell + 1]; ++i) {
-            const CellEntry& e = cellEntries_[i];
+          for (int i = cells_.start[cell]; want && i < cells_.start[cell + 1]; ++i) {
+            const CellEntry& e = cells_.items[i];
             if (!(e.partBit() & want)) {
               i += e.rest;  // past this part's group
               continue;

@@ -59,6 +59,7 @@
 #include <vector>
 
 #include "cloth/ClothState.h"
+#include "cloth/UniformGrid.h"
 #include "mesh/TriMesh.h"
 
 namespace simulcap {
@@ -211,15 +212,13 @@ class BodyCollider {
   BodyCollisionParams params_;
   float cutoff_ = 0.0f;
 
-  // Uniform grid (CSR: cellStart_ of size cells + 1, cellEntries_), rebuilt per frame.
-  Vec3f gridMin_ = Vec3f::Zero();
-  float cellSize_ = 1.0f, invCell_ = 1.0f;
-  int dims_[3] = {1, 1, 1};
-  std::vector<int> cellStart_;
+  // Uniform grid (UniformGrid.h), rebuilt per frame; its cell lists are cells_ below.
+  GridFrame grid_;
+  float cellSize_ = 1.0f;
   std::vector<unsigned> cellParts_;         ///< per cell, the part bits of its entries
   std::vector<unsigned> cellPartsNear_;     ///< the same over its 3 x 3 x 3 neighbourhood
   std::vector<unsigned> fillMask_;          ///< scratch of the dilation
-  std::vector<int> triCellLo_, triCellHi_;  // 3 ints each per triangle
+  std::vector<int> triCells_;  ///< per triangle, its cell range (6 ints, as GridFrame::cellRange)
   /// A grid entry: the triangle's box swept over the frame, copied into the cell lists so
   /// that a query reads them in sequence. A cell's entries are grouped by part (parts in
   /// increasing order, triangles in increasing order within a part), so the discovery skips
@@ -237,14 +236,13 @@ class BodyCollider {
     Vec3f a0, b0, c0, a1, b1, c1;
     Vec3f lo0, hi0, lo1, hi1;  ///< boxes at the start and, less T, at the end
   };
-  std::vector<CellEntry> cellEntries_;
+  BucketLists<CellEntry> cells_;  ///< per cell, the entries of the triangles it meets
   std::vector<TriangleFrame> triFrame_;
   std::vector<Vec3f> partLo_, partHi_;  ///< per part, the box of its swept boxes
   Vec3f translation_ = Vec3f::Zero();  ///< the body's mean displacement over the frame
   /// The grid is built in this many fixed chunks of the triangles (in parallel, merged in
   /// chunk order: the same grid for any thread count).
   static constexpr int kGridChunks = 8;
-  std::vector<int> chunkCount_;                 ///< per chunk and cell: count, then cursor
   std::vector<Vec3f> chunkPartLo_, chunkPartHi_;  ///< per chunk and part: box
 
   // Per cloth vertex.

@@ -113,29 +113,22 @@ void BodyCollider::buildGrid() {
   for (;;) {
     double cells = 1.0;
     for (int a = 0; a < 3; ++a) {
-      dims_[a] = std::max(1, static_cast<int>(std::ceil(ext[a] / cellSize_)) + 1);
-      cells *= dims_[a];
+      grid_.dims[a] = std::max(1, static_cast<int>(std::ceil(ext[a] / cellSize_)) + 1);
+      cells *= grid_.dims[a];
     }
     if (cells <= 2.0e6) break;
     cellSize_ *= 1.5f;
   }
-  invCell_ = 1.0f / cellSize_;
-  gridMin_ = lo;
-  const int nCells = dims_[0] * dims_[1] * dims_[2];
-  triCellLo_.resize(3 * nTri);
-  triCellHi_.resize(3 * nTri);
+  grid_.invCell = 1.0f / cellSize_;
+  grid_.origin = lo;
+  const int nCells = grid_.cellCount();
+  triCells_.resize(6 * static_cast<std::size_t>(nTri));
   triFrame_.resize(nTri);
-  auto cellOf = [&](float x, int a) {
-    return std::clamp(static_cast<int>((x - gridMin_[a]) * invCell_), 0, dims_[a] - 1);
-  };
-  // Per chunk of triangles: their frames and cell ranges, its part boxes and its count of
-  // entries per cell (chunk-major, kGridChunks x nCells).
-  chunkCount_.assign(static_cast<std::size_t>(kGridChunks) * nCells, 0);
+  // Per chunk of triangles: their frames and cell ranges, and its part boxes.
   chunkPartLo_.assign(static_cast<std::size_t>(kGridChunks) * partCount_,
                       Vec3f::Constant(std::numeric_limits<float>::max()));
   chunkPartHi_.assign(chunkPartLo_.size(), Vec3f::Constant(-std::numeric_limits<float>::max()));
   forChunks([&](int c) {
-    int* count = chunkCount_.data() + static_cast<std::size_t>(c) * nCells;
     Vec3f* pLo = chunkPartLo_.data() + static_cast<std::size_t>(c) * partCount_;
     Vec3f* pHi = chunkPartHi_.data() + static_cast<std::size_t>(c) * partCount_;
     for (int t = chunkBegin(nTri, c); t < chunkBegin(nTri, c + 1); ++t) {
@@ -153,12 +146,9 @@ void BodyCollider::buildGrid() {
       const Vec3f bh = tf.hi0.cwiseMax(tf.hi1);
       pLo[facePart_[t]] = pLo[facePart_[t]].cwiseMin(bl);
       pHi[facePart_[t]] = pHi[facePart_[t]].cwiseMax(bh);
-      int* cl = &triCellLo_[3 * t];
-      int* ch = &triCellHi_[3 * t];
-      for (int a = 0; a < 3; ++a) cl[a] = cellOf(bl[a], a), ch[a] = cellOf(bh[a], a);
-      for (int z = cl[2]; z <= ch[2]; ++z)
-        for (int y = cl[1]; y <= ch[1]; ++y)
-          for (int x = cl[0]; x <= ch[0]; ++x) ++count[(z * dims_[1] + y) * dims_[0] + x];
+      int* cl = &triCells_[6 * t];
+      for (int a = 0; a < 3; ++a)
+        cl[a] = grid_.clampedCell(bl[a], a), cl[3 + a] = grid_.clampedCell(bh[a], a);
     }
   });
   partLo_.assign(partCount_, Vec3f::Constant(std::numeric_limits<float>::max()));
@@ -169,47 +159,26 @@ void BodyCollider::buildGrid() {
       partHi_[p] = partHi_[p].cwiseMax(chunkPartHi_[static_cast<std::size_t>(c) * partCount_ + p]);
     }
   }
-  // CSR offsets; each chunk's count becomes its first slot in the cell (chunk order within
-  // a cell, so triangles stay in increasing order).
-  cellStart_.resize(nCells + 1);
-  int total = 0;
-  for (int cell = 0; cell < nCells; ++cell) {
-    cellStart_[cell] = total;
-    for (int c = 0; c < kGridChunks; ++c) {
-      int& k = chunkCount_[static_cast<std::size_t>(c) * nCells + cell];
-      const int m = k;
-      k = total;
-      total += m;
+  // The cell lists: every triangle's entry in the cells of its swept box, triangles in
+  // increasing order within a cell.
+  cells_.build(nCells, nTri, kGridChunks, [&](int t, auto&& emit) {
+    const TriangleFrame& tf = triFrame_[t];
+    CellEntry e;
+    for (int a = 0; a < 3; ++a) {
+      e.lo[a] = std::min(tf.lo0[a], tf.lo1[a]);
+      e.hi[a] = std::max(tf.hi0[a], tf.hi1[a]);
     }
-  }
-  cellStart_[nCells] = total;
-  cellEntries_.resize(total);
-  forChunks([&](int c) {
-    int* cursor = chunkCount_.data() + static_cast<std::size_t>(c) * nCells;
-    for (int t = chunkBegin(nTri, c); t < chunkBegin(nTri, c + 1); ++t) {
-      const TriangleFrame& tf = triFrame_[t];
-      CellEntry e;
-      for (int a = 0; a < 3; ++a) {
-        e.lo[a] = std::min(tf.lo0[a], tf.lo1[a]);
-        e.hi[a] = std::max(tf.hi0[a], tf.hi1[a]);
-      }
-      e.tri = t;
-      e.part = static_cast<unsigned short>(facePart_[t] & 31);
-      e.rest = 0;
-      const int* cl = &triCellLo_[3 * t];
-      const int* ch = &triCellHi_[3 * t];
-      for (int z = cl[2]; z <= ch[2]; ++z)
-        for (int y = cl[1]; y <= ch[1]; ++y)
-          for (int x = cl[0]; x <= ch[0]; ++x)
-            cellEntries_[cursor[(z * dims_[1] + y) * dims_[0] + x]++] = e;
-    }
+    e.tri = t;
+    e.part = static_cast<unsigned short>(facePart_[t] & 31);
+    e.rest = 0;
+    grid_.forEachCell(&triCells_[6 * t], 0, [&](int cell) { emit(cell, e); });
   });
   // Part bits per cell, then those of each cell's 3 x 3 x 3 neighbourhood (three separable
   // dilations, each parallel over z slabs).
   cellParts_.resize(nCells);
   cellPartsNear_.resize(nCells);
   fillMask_.resize(nCells);
-  const int nx = dims_[0], ny = dims_[1], nz = dims_[2];
+  const int nx = grid_.dims[0], ny = grid_.dims[1], nz = grid_.dims[2];
   auto forSlabs = [&](const auto& f) {
     tbb::parallel_for(tbb::blocked_range<int>(0, nz, 1), [&](const tbb::blocked_range<int>& r) {
       for (int z = r.begin(); z != r.end(); ++z) f(z);
@@ -217,8 +186,8 @@ void BodyCollider::buildGrid() {
   };
   forSlabs([&](int z) {
     for (int cell = z * nx * ny; cell < (z + 1) * nx * ny; ++cell) {
-      CellEntry* first = cellEntries_.data() + cellStart_[cell];
-      CellEntry* last = cellEntries_.data() + cellStart_[cell + 1];
+      CellEntry* first = cells_.items.data() + cells_.start[cell];
+      CellEntry* last = cells_.items.data() + cells_.start[cell + 1];
       // Group by part, keeping the triangle order within a part (a deterministic order);
       // a body whose faces come part by part is grouped already (no sort, no allocation).
       auto byPart = [](const CellEntry& a, const CellEntry& b) { return a.part < b.part; };
@@ -295,40 +264,31 @@ int BodyCollider::search(const Vec3f& p, float alpha, Vec3f& bary, int hint) con
   if (hint >= 0) test(hint);
   const float reach = std::sqrt(bestD2);
   const Vec3f pm = p - alpha * translation_;  // p in the translating frame of the grid
-  int lo[3], hi[3];
-  for (int a = 0; a < 3; ++a) {
-    const float l = (pm[a] - reach - gridMin_[a]) * invCell_;
-    const float h = (pm[a] + reach - gridMin_[a]) * invCell_;
-    if (h < 0.0f || l >= static_cast<float>(dims_[a])) return best;
-    lo[a] = std::max(0, static_cast<int>(l));
-    hi[a] = std::min(dims_[a] - 1, static_cast<int>(h));
-  }
-  for (int z = lo[2]; z <= hi[2]; ++z)
-    for (int y = lo[1]; y <= hi[1]; ++y)
-      for (int x = lo[0]; x <= hi[0]; ++x) {
-        const int c = (z * dims_[1] + y) * dims_[0] + x;
-        for (int i = cellStart_[c]; i < cellStart_[c + 1]; ++i) {
-          const CellEntry& e = cellEntries_[i];
-          if (e.tri == best) continue;
-          // Lower bounds of the distance from p to triangle t at alpha (strictly farther
-          // than the best so far: skip; ties are still tested). First the swept box (read
-          // in sequence from the cell)...
-          float d2 = 0.0f;
-          for (int a = 0; a < 3; ++a) {
-            const float g = std::max({e.lo[a] - pm[a], pm[a] - e.hi[a], 0.0f});
-            d2 += g * g;
-          }
-          if (d2 > bestD2) continue;
-          // ...then the box at alpha, inside the interpolation of the start and end boxes.
-          if (alpha > 0.0f) {
-            const TriangleFrame& tf = triFrame_[e.tri];
-            const Vec3f lo = beta * tf.lo0 + alpha * tf.lo1, hi = beta * tf.hi0 + alpha * tf.hi1;
-            const Vec3f below = (lo - pm).cwiseMax(0.0f), above = (pm - hi).cwiseMax(0.0f);
-            if ((below + above).squaredNorm() > bestD2 * 1.0001f + 1e-12f) continue;
-          }
-          test(e.tri);
-        }
+  int range[6];
+  if (!grid_.cellRange(pm, pm, reach, range)) return best;
+  grid_.forEachCell(range, 0, [&](int c) {
+    for (int i = cells_.start[c]; i < cells_.start[c + 1]; ++i) {
+      const CellEntry& e = cells_.items[i];
+      if (e.tri == best) continue;
+      // Lower bounds of the distance from p to triangle t at alpha (strictly farther
+      // than the best so far: skip; ties are still tested). First the swept box (read
+      // in sequence from the cell)...
+      float d2 = 0.0f;
+      for (int a = 0; a < 3; ++a) {
+        const float g = std::max({e.lo[a] - pm[a], pm[a] - e.hi[a], 0.0f});
+        d2 += g * g;
       }
+      if (d2 > bestD2) continue;
+      // ...then the box at alpha, inside the interpolation of the start and end boxes.
+      if (alpha > 0.0f) {
+        const TriangleFrame& tf = triFrame_[e.tri];
+        const Vec3f lo = beta * tf.lo0 + alpha * tf.lo1, hi = beta * tf.hi0 + alpha * tf.hi1;
+        const Vec3f below = (lo - pm).cwiseMax(0.0f), above = (pm - hi).cwiseMax(0.0f);
+        if ((below + above).squaredNorm() > bestD2 * 1.0001f + 1e-12f) continue;
+      }
+      test(e.tri);
+    }
+  });
   return best;
 }
 

@@ -54,6 +54,7 @@
 #include "cloth/ClothCcdParams.h"
 #include "cloth/ClothLayerTopology.h"
 #include "cloth/ClothState.h"
+#include "cloth/UniformGrid.h"
 #include "cloth/LayerDistanceBounds.h"
 
 namespace simulcap {
@@ -153,9 +154,8 @@ class ClothContactCache {
  private:
   /// Items (triangles, edges or vertices) in a uniform grid, one cell list per layer (CSR
   /// over layer * cells + cell).
-  struct LayerGrid {
-    std::vector<int> start, items, cursor;
-  };
+  /// Per bucket (layer group x cell) the items whose inflated boxes meet it (UniformGrid.h).
+  using LayerGrid = BucketLists<int>;
 
   void fullSearch(const std::vector<Vec4f>& ref, const std::vector<Vec4f>* x1, const Vec4f& u1,
                   ClothCcdStats& stats);
@@ -183,7 +183,9 @@ class ClothContactCache {
   void markNear(int a, int b);
   bool nearMarked(int v) const { return nearMark_[v] == nearSerial_; }
   int gridLayerOf(int layer) const { return gridLayerCount_ == 1 ? 0 : layer; }
-  bool cellRange(const Vec4f& lo, const Vec4f& hi, float pad, int* c) const;
+  bool cellRange(const Vec4f& lo, const Vec4f& hi, float pad, int* c) const {
+    return grid_.cellRange(lo, hi, pad, c);
+  }
 
   ClothCcdParams params_;
   ClothLayerTopology topology_;
@@ -220,10 +222,8 @@ class ClothContactCache {
   LayerDistanceScratch distanceScratch_;
   std::vector<Vec4f> triLo_, triHi_, edgeLo_, edgeHi_;  ///< boxes at the references
   LayerGrid triangleGrid_, edgeGrid_, vertexGrid_;
-  Vec3f gridOrigin_ = Vec3f::Zero();
-  float gridInvCell_ = 1.0f;
-  int gridDims_[3] = {1, 1, 1};
-  int gridCells_ = 1;
+  GridFrame grid_;
+  int gridCells_ = 1;  ///< grid_.cellCount(): one layer group's buckets
   std::vector<int> visitStamp_, vertexVisitStamp_;  ///< a query's visited items
   int visitSerial_ = 0;
   std::vector<int> nearMark_;  ///< markNear's marks (nearSerial_ = marked)

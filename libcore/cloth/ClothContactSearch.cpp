@@ -22,27 +22,8 @@ constexpr float kMinGridCell = 1e-4f;
 /// A grid over the cell limit gets cells this much larger until it fits.
 constexpr float kGridCellGrowth = 1.5f;
 
-/// Calls @p fn(bucket) for the cells [c[0], c[3]] x [c[1], c[4]] x [c[2], c[5]] of a grid
-/// of @p dims cells whose layer starts at bucket @p base.
-template <class Fn>
-inline void forEachCell(const int* c, int base, const int* dims, Fn&& fn) {
-  for (int z = c[2]; z <= c[5]; ++z)
-    for (int y = c[1]; y <= c[4]; ++y)
-      for (int x = c[0]; x <= c[3]; ++x) fn(base + (z * dims[1] + y) * dims[0] + x);
-}
 
 }  // namespace
-
-bool ClothContactCache::cellRange(const Vec4f& lo, const Vec4f& hi, float pad, int* c) const {
-  for (int a = 0; a < 3; ++a) {
-    const float l = (lo[a] - pad - gridOrigin_[a]) * gridInvCell_;
-    const float h = (hi[a] + pad - gridOrigin_[a]) * gridInvCell_;
-    if (h < 0.0f || l >= static_cast<float>(gridDims_[a])) return false;
-    c[a] = std::max(0, static_cast<int>(l));
-    c[3 + a] = std::min(gridDims_[a] - 1, static_cast<int>(h));
-  }
-  return true;
-}
 
 void ClothContactCache::fillGrid(LayerGrid& g, bool triangles) {
   const std::vector<char>& inGrid = triangles ? triangleInGrid_ : edgeInGrid_;
@@ -86,10 +67,8 @@ void ClothContactCache::buildGrids() {
     any = true;
   }
   if (!any) {
-    gridDims_[0] = gridDims_[1] = gridDims_[2] = 1;
+    grid_ = GridFrame();
     gridCells_ = 1;
-    gridOrigin_ = Vec3f::Zero();
-    gridInvCell_ = 1.0f;
     for (LayerGrid* g : {&triangleGrid_, &edgeGrid_, &vertexGrid_}) {
       g->start.assign(gridLayerCount_ + 1, 0);
       g->items.clear();
@@ -102,15 +81,15 @@ void ClothContactCache::buildGrids() {
   for (;;) {
     double cells = 1.0;
     for (int a = 0; a < 3; ++a) {
-      gridDims_[a] = static_cast<int>((hi[a] - lo[a]) / cell) + 1;
-      cells *= gridDims_[a];
+      grid_.dims[a] = static_cast<int>((hi[a] - lo[a]) / cell) + 1;
+      cells *= grid_.dims[a];
     }
     if (cells * gridLayerCount_ <= kMaxGridCells) break;
     cell *= kGridCellGrowth;
   }
-  gridInvCell_ = 1.0f / cell;
-  gridOrigin_ = lo.head<3>();
-  gridCells_ = gridDims_[0] * gridDims_[1] * gridDims_[2];
+  grid_.invCell = 1.0f / cell;
+  grid_.origin = lo.head<3>();
+  gridCells_ = grid_.cellCount();
   fillGrid(triangleGrid_, true);
   fillGrid(edgeGrid_, false);
   fillVertexGrid();
@@ -126,24 +105,12 @@ void ClothContactCache::fillVertexGrid() {
 
 template <class CellsOf>
 void ClothContactCache::fillLayerGrid(LayerGrid& g, int count, CellsOf&& cellsOf) {
-  const int buckets = gridLayerCount_ * gridCells_;
-  g.start.assign(buckets + 1, 0);
-  int c[6];
-  for (int pass = 0; pass < 2; ++pass) {  // counts, then the items
-    if (pass == 1) {
-      for (int b = 0; b < buckets; ++b) g.start[b + 1] += g.start[b];
-      g.items.resize(g.start[buckets]);
-      g.cursor.assign(g.start.begin(), g.start.end() - 1);
-    }
-    for (int it = 0; it < count; ++it) {
-      const int base = cellsOf(it, c);
-      if (base < 0) continue;
-      forEachCell(c, base, gridDims_, [&](int b) {
-        if (pass == 0) ++g.start[b + 1];
-        else g.items[g.cursor[b]++] = it;
-      });
-    }
-  }
+  // Serial (one chunk): items in increasing order within a bucket.
+  g.build(gridLayerCount_ * gridCells_, count, 1, [&](int it, auto&& emit) {
+    int c[6];
+    const int base = cellsOf(it, c);
+    if (base >= 0) grid_.forEachCell(c, base, [&](int b) { emit(b, it); });
+  });
 }
 
 void ClothContactCache::addVt(int p, int t, float d) {
@@ -207,7 +174,7 @@ void ClothContactCache::searchGrids() {
     if (self) markNear(p, -1);
     for (int gl = 0; gl < gridLayerCount_; ++gl) {
       if (gridLayerCount_ > 1 && !pairAllowed(lp, gl)) continue;
-      forEachCell(c, gl * gridCells_, gridDims_, [&](int b) {
+      grid_.forEachCell(c, gl * gridCells_, [&](int b) {
         for (int i = triangleGrid_.start[b]; i < triangleGrid_.start[b + 1]; ++i) {
           const int t = triangleGrid_.items[i];
           if (visitStamp_[t] == mark) continue;
@@ -235,7 +202,7 @@ void ClothContactCache::searchGrids() {
     if (self) markNear(p, q);
     for (int gl = gridLayerCount_ > 1 ? l1 : 0; gl < gridLayerCount_; ++gl) {
       if (gridLayerCount_ > 1 && gl == l1 && !self) continue;
-      forEachCell(c, gl * gridCells_, gridDims_, [&](int b) {
+      grid_.forEachCell(c, gl * gridCells_, [&](int b) {
         for (int i = edgeGrid_.start[b]; i < edgeGrid_.start[b + 1]; ++i) {
           const int e2 = edgeGrid_.items[i];
           if (visitStamp_[nT + e2] == mark) continue;
@@ -295,7 +262,7 @@ void ClothContactCache::searchMovedPrimitives() {
     ++visitSerial_;
     for (int gl = 0; gl < gridLayerCount_; ++gl) {
       if (gridLayerCount_ > 1 && !pairAllowed(layer, gl)) continue;
-      forEachCell(c, gl * gridCells_, gridDims_, [&](int b) {
+      grid_.forEachCell(c, gl * gridCells_, [&](int b) {
         for (int i = g.start[b]; i < g.start[b + 1]; ++i) fn(g.items[i]);
       });
     }

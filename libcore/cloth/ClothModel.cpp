@@ -10,6 +10,7 @@
 
 #include "base/Error.h"
 #include "cloth/ClothForces.h"
+#include "cloth/UniformGrid.h"
 
 namespace simulcap {
 
@@ -248,29 +249,26 @@ void ClothModel::finish() {
     if (!fused[e]) inc.freeSprings.push_back(e);
   }
   const int nf = static_cast<int>(inc.freeSprings.size());
-  std::vector<int> count(n, 0);
-  for (int e : inc.freeSprings) {
-    ++count[stretch_.v0[e]];
-    ++count[stretch_.v1[e]];
-  }
+  // Items 0 .. nf - 1 are the free springs, then the hinges; each emits its vertices'
+  // entries (the value stored is the element, the slot returned is its entry).
   const std::vector<int>* hv[4] = {&torsion_.v0, &torsion_.v1, &torsion_.v2, &torsion_.v3};
-  for (int h = 0; h < nh; ++h) {
-    for (int k = 0; k < 4; ++k) ++count[(*hv[k])[h]];
-  }
-  inc.rowBegin.assign(n + 1, 0);
-  for (int i = 0; i < n; ++i) inc.rowBegin[i + 1] = inc.rowBegin[i] + count[i];
-  std::vector<int> fill(inc.rowBegin.begin(), inc.rowBegin.end() - 1);
   inc.freeSpringEntry.assign(2 * static_cast<std::size_t>(nf), 0);
-  for (int q = 0; q < nf; ++q) {
-    const int e = inc.freeSprings[q];
-    inc.freeSpringEntry[2 * q] = fill[stretch_.v0[e]]++;
-    inc.freeSpringEntry[2 * q + 1] = fill[stretch_.v1[e]]++;
-  }
   inc.hingeEntry.assign(4 * static_cast<std::size_t>(nh), 0);
-  for (int h = 0; h < nh; ++h) {
-    for (int k = 0; k < 4; ++k)
-      inc.hingeEntry[k * static_cast<std::size_t>(nh) + h] = fill[(*hv[k])[h]]++;
-  }
+  BucketLists<int> rows;
+  rows.build(n, nf + nh, 1, [&](int item, auto&& emit) {
+    if (item < nf) {
+      const int e = inc.freeSprings[item];
+      const int a = emit(stretch_.v0[e], e), b = emit(stretch_.v1[e], e);
+      if (a >= 0) inc.freeSpringEntry[2 * item] = a, inc.freeSpringEntry[2 * item + 1] = b;
+      return;
+    }
+    const int h = item - nf;
+    for (int k = 0; k < 4; ++k) {
+      const int slot = emit((*hv[k])[h], h);
+      if (slot >= 0) inc.hingeEntry[k * static_cast<std::size_t>(nh) + h] = slot;
+    }
+  });
+  inc.rowBegin = std::move(rows.start);
 }
 
 double ClothModel::totalMass() const {
