@@ -14,7 +14,7 @@
 ///                          the far vertices' distance bounds)
 ///   ClothImpactResponse.h  the narrow passes (filters, exact tests) and Provot's
 ///                          inelastic correction
-///   LayerInversions.h      the static repair of a dressing that starts interpenetrated
+///   garment/LayerInversions.h  the static repair of a dressing that starts interpenetrated
 ///   ClothCcdParams.h       the constants (config "cloth.ccd") and the counters
 
 #include <vector>

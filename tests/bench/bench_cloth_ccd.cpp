@@ -49,7 +49,7 @@
 #include "cloth/ClothParams.h"
 #include "cloth/ClothShapes.h"
 #include "cloth/ClothSolver.h"
-#include "cloth/LayerInversions.h"
+#include "garment/LayerInversions.h"
 #include "garment/Garment.h"
 #include "garment/GarmentDressing.h"
 

@@ -1,4 +1,4 @@
-#include "cloth/LayerInversions.h"
+#include "garment/LayerInversions.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>
