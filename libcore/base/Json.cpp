@@ -1,6 +1,7 @@
 #include "base/Json.h"
 
 #include <cmath>
+#include <limits>
 
 #include "base/Error.h"
 #include "base/Files.h"
@@ -38,6 +39,16 @@ OrderedJson readJsonFile(const std::filesystem::path& path) {
 
 void writeJsonAtomic(const std::filesystem::path& path, const OrderedJson& json) {
   writeTextAtomic(path, json.dump(2) + "\n");
+}
+
+int jsonFirstFrame(const OrderedJson& obj, const std::filesystem::path& file) {
+  if (!obj.is_object() || !obj.contains("first_frame")) return 0;
+  const OrderedJson& v = obj.at("first_frame");
+  if (!v.is_number_integer() || v.get<long long>() < 0 ||
+      v.get<long long>() > std::numeric_limits<int>::max()) {
+    throw InputError(file, "\"first_frame\" must be an integer >= 0, got " + v.dump());
+  }
+  return static_cast<int>(v.get<long long>());
 }
 
 const char* jsonTypeName(const OrderedJson& value) {

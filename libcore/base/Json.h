@@ -22,6 +22,10 @@ void writeJsonAtomic(const std::filesystem::path& path, const OrderedJson& json)
 template <class T>
 T jsonField(const OrderedJson& obj, const char* key, const std::filesystem::path& file);
 
+/// @brief The optional "first_frame" of an artifact that covers part of a sequence (pose
+/// and joint files): 0 when absent; an integer >= 0, else InputError naming @p file.
+int jsonFirstFrame(const OrderedJson& obj, const std::filesystem::path& file);
+
 /// @brief Name of a JSON value's type for error messages ("number", "string", ...).
 const char* jsonTypeName(const OrderedJson& value);
 

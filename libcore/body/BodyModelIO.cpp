@@ -392,6 +392,7 @@ PoseSequence readPoseSequence(const std::filesystem::path& path) {
   seq.fps = jsonField<double>(json, "fps", path);
   if (!(seq.fps > 0.0)) throw InputError(path, "fps must be > 0");
   if (json.contains("source")) seq.source = jsonField<std::string>(json, "source", path);
+  seq.firstFrame = jsonFirstFrame(json, path);
   requireJointNames(json, "joint_names", path);
   if (!json.contains("frames") || !json.at("frames").is_array()) {
     throw InputError(path, "missing array \"frames\"");
@@ -422,11 +423,15 @@ void writePoseSequence(const std::filesystem::path& path, const PoseSequence& se
   if (!(sequence.fps > 0.0) || !std::isfinite(sequence.fps)) {
     throw std::invalid_argument("writePoseSequence: fps must be finite and > 0");
   }
+  if (sequence.firstFrame < 0) {
+    throw std::invalid_argument("writePoseSequence: firstFrame must be >= 0");
+  }
   std::string text = "{\n";
   text += "  \"format\": \"simulcap-poses\",\n";
   text += "  \"version\": " + std::to_string(kPoseFormatVersion) + ",\n";
   text += "  \"fps\": " + OrderedJson(sequence.fps).dump() + ",\n";
   text += "  \"source\": " + OrderedJson(sequence.source).dump() + ",\n";
+  text += "  \"first_frame\": " + std::to_string(sequence.firstFrame) + ",\n";
   text += "  \"joint_names\": " + jointNamesJson().dump() + ",\n";
   text += "  \"frames\": [";
   for (std::size_t f = 0; f < sequence.frames.size(); ++f) {

@@ -58,6 +58,9 @@ struct BodyPose {
 /// @brief A pose per frame at a fixed rate (retargeted motion capture, tracked motion).
 struct PoseSequence {
   double fps = 30.0;
+  /// Sequence frame of frames[0] (an artifact may cover part of a sequence; "first_frame"
+  /// in the file, 0 when absent).
+  int firstFrame = 0;
   std::vector<BodyPose> frames;
   std::string source;  ///< where it came from (file, clip), for manifests
 };

@@ -20,6 +20,7 @@
 #include "base/Log.h"
 #include "image/Colorize.h"
 #include "image/ContactSheet.h"
+#include "io/JointTrack.h"
 #include "io/PngIO.h"
 
 namespace simulcap {
@@ -189,57 +190,6 @@ std::optional<FrameRange> parseRange(const OrderedJson& j, const char* key, int 
                                " frames (need 0 <= first < end <= " + std::to_string(frames) + ")");
   }
   return r;
-}
-
-std::vector<std::array<Eigen::Vector3d, 24>> readJoints(const fs::path& file, int frames,
-                                                        std::vector<std::string>* names) {
-  const OrderedJson j = readJsonFile(file);
-  if (!j.is_object()) throw InputError(file, "must hold a JSON object {\"names\", \"frames\"}");
-  if (!j.contains("names") || !j["names"].is_array()) {
-    throw InputError(file, "missing field \"names\" (an array of the 24 SMPL joint names)");
-  }
-  names->clear();
-  for (const auto& n : j["names"]) {
-    if (!n.is_string()) throw InputError(file, "\"names\" must hold strings");
-    names->push_back(n.get<std::string>());
-  }
-  if (names->size() != 24) {
-    throw InputError(
-        file, "\"names\" must list the 24 SMPL joints, found " + std::to_string(names->size()));
-  }
-  std::set<std::string> unique(names->begin(), names->end());
-  if (unique.size() != names->size() || unique.count("")) {
-    throw InputError(file, "\"names\" must be 24 distinct non-empty names");
-  }
-  if (!j.contains("frames") || !j["frames"].is_array()) {
-    throw InputError(file, "missing field \"frames\" (an array with one entry per frame)");
-  }
-  const OrderedJson& fr = j["frames"];
-  if (static_cast<int>(fr.size()) != frames) {
-    throw InputError(file, "\"frames\" has " + std::to_string(fr.size()) +
-                               " entries but the sequence has " + std::to_string(frames) +
-                               " frames");
-  }
-  std::vector<std::array<Eigen::Vector3d, 24>> out(frames);
-  for (int f = 0; f < frames; ++f) {
-    const std::string where = "frames[" + std::to_string(f) + "]";
-    if (!fr[f].is_array() || fr[f].size() != 24) {
-      throw InputError(file, where + " must hold 24 joints");
-    }
-    for (int k = 0; k < 24; ++k) {
-      const OrderedJson& p = fr[f][k];
-      bool ok = p.is_array() && p.size() == 3;
-      for (int c = 0; ok && c < 3; ++c) {
-        ok = p[c].is_number() && std::isfinite(p[c].get<double>());
-        if (ok) out[f][k][c] = p[c].get<double>();
-      }
-      if (!ok) {
-        throw InputError(file, where + "[" + std::to_string(k) +
-                                   "] must be [x, y, z] with three finite numbers");
-      }
-    }
-  }
-  return out;
 }
 
 void imwriteOrThrow(const fs::path& path, const cv::Mat& image) {
@@ -425,7 +375,16 @@ RgbdSequence RgbdSequence::open(const fs::path& dir) {
   if (const fs::path g = dir / "gt"; fs::exists(g)) {
     requireDirectory(g, "ground-truth folder");
     if (fs::exists(g / "joints.json")) {
-      seq.joints_ = readJoints(g / "joints.json", n, &seq.gt_.jointNames);
+      JointTrack track = readJointTrack(g / "joints.json", n);
+      if (track.firstFrame != 0 || static_cast<int>(track.frames.size()) != n) {
+        throw InputError(g / "joints.json",
+                         "must cover the whole sequence: first_frame " +
+                             std::to_string(track.firstFrame) + " and " +
+                             std::to_string(track.frames.size()) + " entries for " +
+                             std::to_string(n) + " frames");
+      }
+      seq.gt_.jointNames = std::move(track.names);
+      seq.joints_ = std::move(track.frames);
       seq.gt_.joints = true;
     }
     if (fs::exists(g / "mesh")) {
@@ -777,16 +736,8 @@ void RgbdSequenceWriter::writeGtLabels(int frame, const cv::Mat& labels) {
 void RgbdSequenceWriter::writeGtJoints(const std::vector<std::string>& names,
                                        const std::vector<std::array<Eigen::Vector3d, 24>>& frames) {
   if (names.size() != 24) throw std::invalid_argument("RgbdSequenceWriter: need 24 joint names");
-  OrderedJson j;
-  j["names"] = names;
-  OrderedJson rows = OrderedJson::array();
-  for (const auto& f : frames) {
-    OrderedJson row = OrderedJson::array();
-    for (const auto& p : f) row.push_back({p.x(), p.y(), p.z()});
-    rows.push_back(std::move(row));
-  }
-  j["frames"] = std::move(rows);
-  sink_.write("gt/joints.json", [&](const fs::path& tmp) { writeTextFile(tmp, j.dump() + "\n"); });
+  const std::string text = jointTrackText(JointTrack{names, 0, frames});
+  sink_.write("gt/joints.json", [&](const fs::path& tmp) { writeTextFile(tmp, text); });
 }
 
 }  // namespace simulcap

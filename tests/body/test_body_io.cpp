@@ -298,9 +298,26 @@ TEST(PoseSequenceIO, RoundTripIsExact) {
   for (std::size_t f = 0; f < seq.frames.size(); ++f) {
     EXPECT_EQ(r.frames[f].toVector(), seq.frames[f].toVector()) << f;
   }
+  EXPECT_EQ(r.firstFrame, 0);
   PoseSequence empty;
   writePoseSequence(dir / "empty.json", empty);
   EXPECT_TRUE(readPoseSequence(dir / "empty.json").frames.empty());
+}
+
+TEST(PoseSequenceIO, FirstFrameRoundTripsAndOldFilesRead) {
+  TempDir dir;
+  PoseSequence seq = randomSequence();
+  seq.firstFrame = 7;  // the file covers frames 7, 8, ... of its sequence
+  writePoseSequence(dir / "part.json", seq);
+  EXPECT_EQ(readPoseSequence(dir / "part.json").firstFrame, 7);
+  // A file written before first_frame existed starts at frame 0.
+  Json j = Json::parse(readBytes(dir / "part.json"));
+  j.erase("first_frame");
+  writeBytes(dir / "old.json", j.dump(1));
+  EXPECT_EQ(readPoseSequence(dir / "old.json").firstFrame, 0);
+  seq.firstFrame = -1;
+  EXPECT_THROW(writePoseSequence(dir / "bad.json", seq), std::invalid_argument);
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad.json"));
 }
 
 /// Writes a valid sequence, edits its JSON with @p edit and expects @p problem.
@@ -326,6 +343,10 @@ TEST(PoseSequenceIO, BadFilesNameTheFileAndTheFrame) {
   expectPoseFileRejected([](Json& j) { j["joint_names"].erase(0); },
                          "\"joint_names\" must list the 24 SMPL joint names");
   expectPoseFileRejected([](Json& j) { j["fps"] = 0; }, "fps must be > 0");
+  expectPoseFileRejected([](Json& j) { j["first_frame"] = -3; },
+                         "\"first_frame\" must be an integer >= 0, got -3");
+  expectPoseFileRejected([](Json& j) { j["first_frame"] = "2"; },
+                         "\"first_frame\" must be an integer >= 0, got \"2\"");
   expectPoseFileRejected([](Json& j) { j.erase("fps"); }, "missing field \"fps\"");
   expectPoseFileRejected([](Json& j) { j.erase("frames"); }, "missing array \"frames\"");
   expectPoseFileRejected([](Json& j) { j["format"] = "bvh"; },

@@ -14,8 +14,12 @@
 #include "base/Json.h"
 #include "image/Colorize.h"
 #include "image/ContactSheet.h"
+#include "io/JointTrack.h"
 #include "io/RgbdSequence.h"
 #include "io/TumImport.h"
+
+#include "Expect.h"
+#include "TempDir.h"
 
 namespace simulcap {
 namespace {
@@ -376,7 +380,17 @@ TEST_F(SequenceTest, GroundTruthStructureErrors) {
   writeJoints([](OrderedJson& j) { j["names"][3] = j["names"][4]; });
   expectOpenError(joints, "distinct");
   writeJoints([](OrderedJson& j) { j["frames"].erase(1); });
-  expectOpenError(joints, "\"frames\" has 3 entries but the sequence has 4 frames");
+  expectOpenError(joints, "must cover the whole sequence: first_frame 0 and 3 entries for 4 frames");
+  writeJoints([](OrderedJson& j) { j["frames"].erase(1), j["first_frame"] = 1; });
+  expectOpenError(joints, "must cover the whole sequence: first_frame 1 and 3 entries for 4 frames");
+  writeJoints([](OrderedJson& j) { j["first_frame"] = 2; });
+  expectOpenError(joints, "first_frame 2 and 4 entries go past the sequence's 4 frames");
+  writeJoints([](OrderedJson& j) { j["first_frame"] = -1; });
+  expectOpenError(joints, "\"first_frame\" must be an integer >= 0, got -1");
+  writeJoints([](OrderedJson& j) { j["first_frame"] = 1.5; });
+  expectOpenError(joints, "\"first_frame\" must be an integer >= 0, got 1.5");
+  writeJoints([](OrderedJson& j) { j["first_frame"] = 0; });
+  EXPECT_TRUE(RgbdSequence::open(dir_).groundTruth().joints);
   writeJoints([](OrderedJson& j) { j["frames"][2].erase(0); });
   expectOpenError(joints, "frames[2] must hold 24 joints");
   writeJoints([](OrderedJson& j) { j["frames"][3][23] = {0, 1}; });
@@ -395,6 +409,35 @@ TEST_F(SequenceTest, GroundTruthStructureErrors) {
   fs::remove_all(p("gt/mesh"));
   fs::remove(p("gt/labels/000001.png"));
   expectOpenError("gt/labels/000001.png", "frame is missing");
+}
+
+TEST(JointTrackIO, PartOfASequenceRoundTripsAndOldFilesRead) {
+  using test::readBytes;
+  using test::writeBytes;
+  test::TempDir dir;
+  JointTrack t;
+  for (int k = 0; k < 24; ++k) t.names.push_back("joint" + std::to_string(k));
+  t.firstFrame = 5;
+  for (int f = 0; f < 3; ++f) {
+    std::array<Eigen::Vector3d, 24> row;
+    for (int k = 0; k < 24; ++k) row[k] = Eigen::Vector3d(0.1 * f + 1e-3 * k, -0.7 / (k + 1), 1.0 / 3.0);
+    t.frames.push_back(row);
+  }
+  writeBytes(dir / "joints.json", jointTrackText(t));
+  const JointTrack r = readJointTrack(dir / "joints.json", 8);
+  EXPECT_EQ(r.names, t.names);
+  EXPECT_EQ(r.firstFrame, 5);
+  ASSERT_EQ(r.frames.size(), 3u);
+  for (int f = 0; f < 3; ++f)
+    for (int k = 0; k < 24; ++k) EXPECT_EQ(r.frames[f][k], t.frames[f][k]) << f << " " << k;
+  // Frames 5..7 of an 8-frame sequence fit; of a 7-frame one they do not.
+  test::expectInputError([&] { readJointTrack(dir / "joints.json", 7); }, dir / "joints.json",
+                   "first_frame 5 and 3 entries go past the sequence's 7 frames");
+  // A file written before first_frame existed covers the sequence from frame 0.
+  OrderedJson old = OrderedJson::parse(readBytes(dir / "joints.json"));
+  old.erase("first_frame");
+  writeBytes(dir / "old.json", old.dump());
+  EXPECT_EQ(readJointTrack(dir / "old.json").firstFrame, 0);
 }
 
 // ---------------------------------------------------------------------------------------
