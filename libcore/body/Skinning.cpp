@@ -359,19 +359,35 @@ Eigen::Matrix3d so3LeftJacobian(const Eigen::Vector3d& w) {
   return Eigen::Matrix3d::Identity() + c1 * W + c2 * W * W;
 }
 
-Eigen::Matrix3d rotationIncrementPerAxisAngle(const SkinningWorkspace& ws, const BodyPose& pose,
-                                              int joint) {
-  const int p = kJointParents[joint];
-  const Eigen::Matrix3d Jl = so3LeftJacobian(pose.rotations[joint]);
-  return p < 0 ? Jl : Eigen::Matrix3d(ws.jointRotations[p] * Jl);
+std::array<Eigen::Matrix3d, kJointCount> jointWorldRotations(const BodyPose& pose) {
+  std::array<Eigen::Matrix3d, kJointCount> Q;
+  for (int k = 0; k < kJointCount; ++k) {  // parents come before their children
+    const Eigen::Matrix3d local = axisAngleToMatrix(pose.rotations[k]);
+    const int p = kJointParents[k];
+    Q[k] = p < 0 ? local : Eigen::Matrix3d(Q[p] * local);
+  }
+  return Q;
 }
 
-void applyPoseIncrement(const SkinningWorkspace& ws, const double* delta, BodyPose& pose) {
+Eigen::Matrix3d rotationIncrementPerAxisAngle(const BodyPose& pose, int joint) {
+  const Eigen::Matrix3d Jl = so3LeftJacobian(pose.rotations[joint]);
+  const int p = kJointParents[joint];
+  if (p < 0) return Jl;
+  // Q_parent, multiplied root first as skinBody does (the same rounding).
+  int chain[kJointCount], n = 0;
+  for (int a = p; a >= 0; a = kJointParents[a]) chain[n++] = a;
+  Eigen::Matrix3d Qp = axisAngleToMatrix(pose.rotations[chain[n - 1]]);
+  for (int c = n - 2; c >= 0; --c) Qp = Qp * axisAngleToMatrix(pose.rotations[chain[c]]);
+  return Qp * Jl;
+}
+
+void applyPoseIncrement(const double* delta, BodyPose& pose) {
+  const std::array<Eigen::Matrix3d, kJointCount> Q = jointWorldRotations(pose);  // at the pose
   for (int k = 0; k < kJointCount; ++k) {
     const Eigen::Vector3d d(delta[3 * k], delta[3 * k + 1], delta[3 * k + 2]);
     if (d.isZero(0.0)) continue;
     const int p = kJointParents[k];
-    const Eigen::Vector3d local = p < 0 ? d : Eigen::Vector3d(ws.jointRotations[p].transpose() * d);
+    const Eigen::Vector3d local = p < 0 ? d : Eigen::Vector3d(Q[p].transpose() * d);
     pose.rotations[k] =
         matrixToAxisAngle(axisAngleToMatrix(local) * axisAngleToMatrix(pose.rotations[k]));
   }

@@ -167,15 +167,19 @@ void denseVertexJacobian(const SkinningModel& model, const SkinningWorkspace& ws
 /// (a = |w|): Rot(w + dw) = Rot(J_l(w) dw) Rot(w) to first order.
 Eigen::Matrix3d so3LeftJacobian(const Eigen::Vector3d& w);
 
-/// @brief Q_parent(k) J_l(theta_k): maps d theta_k to the world increment delta_k, so
-/// d v_i / d theta_k = rotationJacobian(entry) * this. Uses the pose of the last call.
-Eigen::Matrix3d rotationIncrementPerAxisAngle(const SkinningWorkspace& ws, const BodyPose& pose,
-                                              int joint);
+/// @brief The world rotations Q_k of @p pose's joints: Q_root = Rot(theta_root),
+/// Q_k = Q_parent(k) Rot(theta_k) (what skinBody stores in SkinningWorkspace::jointRotations).
+std::array<Eigen::Matrix3d, kJointCount> jointWorldRotations(const BodyPose& pose);
+
+/// @brief Q_parent(k) J_l(theta_k) of @p pose: maps d theta_k to the world increment
+/// delta_k, so d v_i / d theta_k = rotationJacobian(entry) * this. Depends on @p pose only
+/// (not on what a workspace skinned last, as a solver's trial steps would get wrong).
+Eigen::Matrix3d rotationIncrementPerAxisAngle(const BodyPose& pose, int joint);
 
 /// @brief Applies a step @p delta (75 numbers: delta_0..delta_23 in world axes as above,
-/// then the translation step) to @p pose, linearised at the pose of the last skinBody
-/// call on @p ws (which must be @p pose): theta_k <- log(Rot(Q_p^T delta_k) Rot(theta_k)),
-/// t <- t + delta_t. To first order the vertices move by the dense Jacobian times delta.
-void applyPoseIncrement(const SkinningWorkspace& ws, const double* delta, BodyPose& pose);
+/// then the translation step) to @p pose, linearised at @p pose itself (its own world
+/// rotations Q, computed here): theta_k <- log(Rot(Q_p^T delta_k) Rot(theta_k)), t <- t +
+/// delta_t. To first order the vertices move by the dense Jacobian at @p pose times delta.
+void applyPoseIncrement(const double* delta, BodyPose& pose);
 
 }  // namespace simulcap

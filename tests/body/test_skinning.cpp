@@ -250,7 +250,6 @@ TEST_F(Skinning, PoseAndTranslationJacobiansMatchCentralDifferences) {
   const BodyPose pose = randomPose(7);
   skinBody(model, pose, beta, ws, kSkinAllJacobians);
   const Eigen::MatrixXd J = stackedJacobian(model, ws);
-  const SkinningWorkspace at = ws;  // linearisation point (world rotations of the pose)
   const double h = 1e-6;
   SkinningWorkspace tmp(model);
   double worst = 0.0;
@@ -258,9 +257,9 @@ TEST_F(Skinning, PoseAndTranslationJacobiansMatchCentralDifferences) {
     double delta[75] = {};
     BodyPose plus = pose, minus = pose;
     delta[col] = h;
-    applyPoseIncrement(at, delta, plus);
+    applyPoseIncrement(delta, plus);
     delta[col] = -h;
-    applyPoseIncrement(at, delta, minus);
+    applyPoseIncrement(delta, minus);
     skinBody(model, plus, beta, tmp);
     const Eigen::VectorXd vp = positions(tmp);
     skinBody(model, minus, beta, tmp);
@@ -293,6 +292,39 @@ TEST_F(Skinning, ShapeJacobianMatchesCentralDifferences) {
   }
 }
 
+TEST_F(Skinning, PoseIncrementsDependOnlyOnThePose) {
+  // The world rotations come from the pose itself: what skinBody computes for it, bit for
+  // bit, and a step applied to pose A gives the same pose whatever the workspace skinned
+  // last (a solver's trial step skins other poses in between).
+  const BodyPose a = randomPose(11, 1.2), b = randomPose(12, 1.2);
+  skinBody(model, a, beta, ws);
+  const auto Qa = ws.jointRotations;
+  const auto Q = jointWorldRotations(a);
+  for (int k = 0; k < kJointCount; ++k) EXPECT_EQ(Q[k], Qa[k]) << k;
+  for (int k : {int(kPelvis), int(kLeftKnee), int(kSpine3), int(kRightWrist), int(kHead)}) {
+    const int p = kJointParents[k];
+    const Eigen::Matrix3d expected = p < 0 ? so3LeftJacobian(a.rotations[k])
+                                           : Eigen::Matrix3d(Qa[p] * so3LeftJacobian(a.rotations[k]));
+    EXPECT_EQ(rotationIncrementPerAxisAngle(a, k), expected) << k;
+  }
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> uni(-0.05, 0.05);
+  double delta[75];
+  for (double& d : delta) d = uni(rng);
+  BodyPose first = a, second = a;
+  applyPoseIncrement(delta, first);
+  skinBody(model, b, beta, ws);  // another pose in between
+  applyPoseIncrement(delta, second);
+  EXPECT_EQ(first.toVector(), second.toVector());
+  // ...and it is the step linearised at a: theta_k <- log(Rot(Q_p(a)^T delta_k) Rot(theta_k)).
+  const int k = kLeftElbow, p = kJointParents[k];
+  const Eigen::Vector3d dk(delta[3 * k], delta[3 * k + 1], delta[3 * k + 2]);
+  const Eigen::Matrix3d expected =
+      axisAngleToMatrix(Eigen::Vector3d(Qa[p].transpose() * dk)) * axisAngleToMatrix(a.rotations[k]);
+  EXPECT_LT((axisAngleToMatrix(first.rotations[k]) - expected).norm(), 1e-12);
+  EXPECT_GT((first.toVector() - a.toVector()).norm(), 1e-3);
+}
+
 TEST_F(Skinning, AxisAngleChainRuleMatchesCentralDifferencesOfTheReference) {
   const BodyPose pose = randomPose(9, 1.0);
   skinBody(model, pose, beta, ws, kSkinAllJacobians);
@@ -300,7 +332,7 @@ TEST_F(Skinning, AxisAngleChainRuleMatchesCentralDifferencesOfTheReference) {
   const double h = 1e-6;
   for (int k : {int(kPelvis), int(kSpine3), int(kLeftElbow), int(kRightKnee), int(kHead)}) {
     const Eigen::MatrixXd analytic =
-        J.middleCols<3>(3 * k) * rotationIncrementPerAxisAngle(ws, pose, k);
+        J.middleCols<3>(3 * k) * rotationIncrementPerAxisAngle(pose, k);
     for (int a = 0; a < 3; ++a) {
       BodyPose plus = pose, minus = pose;
       plus.rotations[k][a] += h;
@@ -342,7 +374,7 @@ TEST_F(Skinning, ApplyingAStepMovesVerticesToSecondOrder) {
   for (double step : {1e-2, 1e-3}) {
     const Eigen::Matrix<double, 75, 1> delta = step * dir;
     BodyPose moved = pose;
-    applyPoseIncrement(ws, delta.data(), moved);
+    applyPoseIncrement(delta.data(), moved);
     SkinningWorkspace tmp(model);
     skinBody(model, moved, beta, tmp);
     const double residual = (positions(tmp) - v0 - J * delta).cwiseAbs().maxCoeff();
