@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <limits>
 #include <random>
 
@@ -162,11 +163,15 @@ double PosePrior::energy(const Eigen::VectorXd& theta, int* component) const {
   return best;
 }
 
-void PosePrior::residual(const double* theta, double* r, double* jacobian) const {
+void PosePrior::residual(const double* theta, double* r, double* jacobian, int component) const {
   const int d = dimension();
   const Eigen::Map<const Eigen::VectorXd> t(theta, d);
-  int k = 0;
-  energy(t, &k);
+  int k = component;
+  if (k < 0) energy(t, &k);
+  if (k >= componentCount()) {
+    throw std::invalid_argument("PosePrior::residual: component " + std::to_string(k) + " of " +
+                                std::to_string(componentCount()));
+  }
   const double s = std::sqrt(0.5);
   Eigen::Map<Eigen::VectorXd>(r, d) = s * (choleskyT_[k] * (t - means_[k]));
   r[d] = std::sqrt(std::max(0.0, negLogC_[k] - minNegLogC_));

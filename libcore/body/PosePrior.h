@@ -53,8 +53,11 @@ class PosePrior {
   /// @brief E(theta) above; @p component receives k* when not null.
   double energy(const Eigen::VectorXd& theta, int* component = nullptr) const;
   /// @brief Residual r (dimension + 1 entries) and optionally its Jacobian (row-major
-  /// (dimension + 1) x dimension, may be null), as Ceres wants them.
-  void residual(const double* theta, double* r, double* jacobian) const;
+  /// (dimension + 1) x dimension, may be null), as Ceres wants them, for component
+  /// @p component, or for the minimising k* when it is -1. A solver fixes the component
+  /// per outer iteration (at k* of the iteration's start): the max-mixture's switch of k*
+  /// inside an iteration makes r jump.
+  void residual(const double* theta, double* r, double* jacobian, int component = -1) const;
 
   int dimension() const { return static_cast<int>(3 * joints_.size()); }
   int componentCount() const { return static_cast<int>(weights_.size()); }

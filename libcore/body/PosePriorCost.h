@@ -6,6 +6,9 @@
 
 #include <ceres/cost_function.h>
 
+#include <stdexcept>
+#include <string>
+
 #include "body/PosePrior.h"
 
 namespace simulcap {
@@ -20,10 +23,24 @@ class PosePriorCost : public ceres::CostFunction {
     mutable_parameter_block_sizes()->push_back(prior.dimension());
   }
 
+  /// @brief Evaluates with mixture component @p k from now on (e.g. k* at the start of
+  /// each outer iteration, PosePrior::energy), or with the minimising component (-1, the
+  /// default). std::invalid_argument for another value.
+  void fixComponent(int k) {
+    if (k < -1 || k >= prior_.componentCount()) {
+      throw std::invalid_argument("PosePriorCost::fixComponent: component " +
+                                  std::to_string(k) + " of " +
+                                  std::to_string(prior_.componentCount()));
+    }
+    component_ = k;
+  }
+  /// @brief The fixed component, -1 when it follows the minimum.
+  int fixedComponent() const { return component_; }
+
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
     double* jacobian = jacobians ? jacobians[0] : nullptr;
-    prior_.residual(parameters[0], residuals, jacobian);
+    prior_.residual(parameters[0], residuals, jacobian, component_);
     const int rows = prior_.dimension() + 1;
     for (int i = 0; i < rows; ++i) residuals[i] *= weight_;
     if (jacobian) {
@@ -35,6 +52,7 @@ class PosePriorCost : public ceres::CostFunction {
  private:
   const PosePrior& prior_;
   double weight_;
+  int component_ = -1;
 };
 
 }  // namespace simulcap

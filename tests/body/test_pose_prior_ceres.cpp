@@ -47,6 +47,11 @@ struct IndependentPrior {
       minNegLogC = std::min(minNegLogC, -std::log(weights.back()) + 0.5 * logDets.back());
     }
   }
+  /// Component k's term alone.
+  double energyOf(const Eigen::VectorXd& t, int k) const {
+    const Eigen::VectorXd r = t - means[k];
+    return 0.5 * r.dot(inverses[k] * r) - std::log(weights[k]) + 0.5 * logDets[k];
+  }
   double energy(const Eigen::VectorXd& t) const {
     double best = std::numeric_limits<double>::infinity();
     for (std::size_t k = 0; k < weights.size(); ++k) {
@@ -56,6 +61,27 @@ struct IndependentPrior {
     return best;
   }
 };
+
+/// The cost's analytic Jacobian at @p theta against central differences (h = 1e-6) of
+/// every @p stride-th parameter.
+void expectJacobianMatchesCentralDifferences(const PosePriorCost& cost, const Eigen::VectorXd& theta,
+                                             int stride) {
+  const int d = static_cast<int>(theta.size());
+  const double* params[] = {theta.data()};
+  Eigen::VectorXd r(d + 1), rp(d + 1), rm(d + 1);
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jac(d + 1, d);
+  double* jacs[] = {jac.data()};
+  ASSERT_TRUE(cost.Evaluate(params, r.data(), jacs));
+  for (int c = 0; c < d; c += stride) {
+    Eigen::VectorXd tp = theta, tm = theta;
+    tp[c] += 1e-6, tm[c] -= 1e-6;
+    const double* pp[] = {tp.data()};
+    const double* pm[] = {tm.data()};
+    cost.Evaluate(pp, rp.data(), nullptr);
+    cost.Evaluate(pm, rm.data(), nullptr);
+    EXPECT_LT(((rp - rm) / 2e-6 - jac.col(c)).norm(), 1e-5) << c;
+  }
+}
 
 TEST(PosePriorCost, ResidualSquaredIsTheIndependentlyEvaluatedEnergy) {
   const std::filesystem::path file =
@@ -87,25 +113,49 @@ TEST(PosePriorCost, ResidualSquaredIsTheIndependentlyEvaluatedEnergy) {
   }
 }
 
+TEST(PosePriorCost, AFixedComponentKeepsItsTermWhereTheMinimumSwitches) {
+  const std::filesystem::path file =
+      std::filesystem::path(SIMULCAP_SOURCE_DIR) / "datasets/body/pose_prior.json";
+  const PosePrior prior = PosePrior::read(file);
+  const IndependentPrior ref(file);
+  const int d = prior.dimension();
+  // Two poses whose minimising components differ (the means of two components).
+  int ka = -1, kb = -1, a = 0, b = 1;
+  for (; b < prior.componentCount(); ++b) {
+    prior.energy(prior.mean(a), &ka);
+    prior.energy(prior.mean(b), &kb);
+    if (ka != kb) break;
+  }
+  ASSERT_NE(ka, kb);
+  const Eigen::VectorXd ta = prior.mean(a), tb = prior.mean(b);
+  const double w = 0.2;
+  PosePriorCost fixedCost(prior, w), freeCost(prior, w);
+  fixedCost.fixComponent(ka);  // "the outer iteration started at ta"
+  EXPECT_EQ(fixedCost.fixedComponent(), ka);
+  Eigen::VectorXd r(d + 1), rf(d + 1);
+  const double* at[] = {tb.data()};
+  ASSERT_TRUE(fixedCost.Evaluate(at, r.data(), nullptr));
+  ASSERT_TRUE(freeCost.Evaluate(at, rf.data(), nullptr));
+  // At tb the fixed cost is still component ka's term, the free one has switched to kb.
+  EXPECT_NEAR(r.squaredNorm() / (w * w), ref.energyOf(tb, ka) - ref.minNegLogC,
+              1e-6 * (1.0 + std::abs(ref.energyOf(tb, ka))));
+  EXPECT_NEAR(rf.squaredNorm() / (w * w), ref.energyOf(tb, kb) - ref.minNegLogC,
+              1e-6 * (1.0 + std::abs(ref.energyOf(tb, kb))));
+  EXPECT_GT(r.squaredNorm(), rf.squaredNorm());
+  // Its Jacobian is that of component ka there (central differences of the fixed cost).
+  expectJacobianMatchesCentralDifferences(fixedCost, tb, 7);
+  fixedCost.fixComponent(-1);  // back to the minimum
+  ASSERT_TRUE(fixedCost.Evaluate(at, r.data(), nullptr));
+  EXPECT_EQ(r, rf);
+  EXPECT_THROW(fixedCost.fixComponent(prior.componentCount()), std::invalid_argument);
+}
+
 TEST(PosePriorCost, AnalyticJacobianMatchesCentralDifferences) {
   const PosePrior prior = shippedPrior();
   PosePriorCost cost(prior, 0.1);
   const int d = prior.dimension();
-  Eigen::VectorXd theta = 0.5 * prior.mean(0) + 0.05 * Eigen::VectorXd::Ones(d);
-  const double* params[] = {theta.data()};
-  Eigen::VectorXd r(d + 1), rp(d + 1), rm(d + 1);
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> jac(d + 1, d);
-  double* jacs[] = {jac.data()};
-  ASSERT_TRUE(cost.Evaluate(params, r.data(), jacs));
-  for (int c = 0; c < d; ++c) {
-    Eigen::VectorXd tp = theta, tm = theta;
-    tp[c] += 1e-6, tm[c] -= 1e-6;
-    const double* pp[] = {tp.data()};
-    const double* pm[] = {tm.data()};
-    cost.Evaluate(pp, rp.data(), nullptr);
-    cost.Evaluate(pm, rm.data(), nullptr);
-    EXPECT_LT(((rp - rm) / 2e-6 - jac.col(c)).norm(), 1e-5) << c;
-  }
+  const Eigen::VectorXd theta = 0.5 * prior.mean(0) + 0.05 * Eigen::VectorXd::Ones(d);
+  expectJacobianMatchesCentralDifferences(cost, theta, 1);
 }
 
 TEST(PosePriorCost, MinimisingThePriorFindsALikelyPose) {
