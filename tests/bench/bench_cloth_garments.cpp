@@ -34,6 +34,16 @@ namespace {
 using namespace simulcap;
 
 using Scene = bench::GarmentWalkScene;
+
+/// Both benchmarks: 1 and 2 threads, the walk there and back, ms of wall time per frame.
+void walkFrames(benchmark::internal::Benchmark* b) {
+  b->Arg(1)
+      ->Arg(2)
+      ->ArgName("threads")
+      ->Iterations(bench::kWalkFramesThereAndBack)
+      ->Unit(benchmark::kMillisecond)
+      ->UseRealTime();
+}
 using Clock = std::chrono::steady_clock;
 
 /// Splits a frame's time into the body collider's beginFrame (grid, walks, discovery) and
@@ -106,13 +116,7 @@ void BM_ClothFrame_TShirtTrousers_DefaultBodyWalk(benchmark::State& state) {
   state.counters["rewalks_per_frame"] = static_cast<double>(collider.rewalksLastFrame());
   state.counters["kinetic_J"] = solver.energy().kinetic;
 }
-BENCHMARK(BM_ClothFrame_TShirtTrousers_DefaultBodyWalk)
-    ->Arg(1)
-    ->Arg(2)
-    ->ArgName("threads")
-    ->Iterations(bench::kWalkFramesThereAndBack)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+BENCHMARK(BM_ClothFrame_TShirtTrousers_DefaultBodyWalk)->Apply(walkFrames);
 
 /// The floor under the figure above: the same dressed garments and steps with no hook at
 /// all (springs, hinges and the integration only; the cloth falls freely, which costs the
@@ -131,13 +135,7 @@ void BM_ClothFrame_TShirtTrousers_NoCollision(benchmark::State& state) {
       benchmark::Counter(steps * solver.springsPerStep(), benchmark::Counter::kIsRate);
   state.counters["cloth_vertices"] = solver.vertexCount();
 }
-BENCHMARK(BM_ClothFrame_TShirtTrousers_NoCollision)
-    ->Arg(1)
-    ->Arg(2)
-    ->ArgName("threads")
-    ->Iterations(bench::kWalkFramesThereAndBack)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+BENCHMARK(BM_ClothFrame_TShirtTrousers_NoCollision)->Apply(walkFrames);
 
 }  // namespace
 BENCHMARK_MAIN();

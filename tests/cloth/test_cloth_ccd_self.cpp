@@ -14,7 +14,6 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <vector>
 
 #include "cloth/BodyCollision.h"
@@ -22,21 +21,15 @@
 #include "cloth/ClothShapes.h"
 #include "cloth/ClothSolver.h"
 
+#include "ClothTestShapes.h"
+#include "Expect.h"
+
 namespace simulcap {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using test::makeCapsuleX;
 
-/// A capsule of radius @p r around the x axis, cylinder length @p len, centred at 0: a UV
-/// sphere whose halves x > 0 and x < 0 are moved apart by len (a closed mesh).
-TriMesh makeCapsuleX(float r, float len) {
-  TriMesh m = makeUvSphere(Vec3f::Zero(), r, 16, 32);
-  for (Vec3f& p : m.vertices) {
-    if (p.x() > 1e-6f) p.x() += 0.5f * len;
-    if (p.x() < -1e-6f) p.x() -= 0.5f * len;
-  }
-  return m;
-}
+constexpr double kPi = 3.14159265358979323846;
 
 /// One connected sheet, extruded along x from a cross-section curve in the (y, z) plane:
 /// a flat side panel (z = 0, y from -w to w), a strip folding back up over it from its
@@ -337,11 +330,7 @@ TEST(ClothCcdSelf, SelfCollisionIsIdenticalForOneAndTwoThreads) {
     EXPECT_GT(pairs, 1024);  // more than one chunk of the parallel filter pass
     return out;
   };
-  const std::vector<Vec3f> a = run(1), b = run(2);
-  ASSERT_EQ(a.size(), b.size());
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    ASSERT_EQ(std::memcmp(a[i].data(), b[i].data(), sizeof(float) * 3), 0) << i;
-  }
+  test::expectBitIdentical(run(1), run(2));
 }
 
 // ---------------------------------------------------------------------------------------

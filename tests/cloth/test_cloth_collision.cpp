@@ -15,7 +15,6 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <random>
 #include <string>
 
@@ -24,22 +23,16 @@
 #include "cloth/ClothShapes.h"
 #include "cloth/ClothSolver.h"
 
+#include "ClothTestShapes.h"
+#include "Expect.h"
+
 namespace simulcap {
 namespace {
 
+using test::makeCapsuleX;
+
 ClothParams materialParams(const std::string& material) {
   return ClothParams::forMaterial(material);
-}
-
-/// A capsule of radius @p r around the x axis, cylinder length @p len, centred at 0: a UV
-/// sphere whose halves x > 0 and x < 0 are moved apart by len (a closed mesh).
-TriMesh makeCapsuleX(float r, float len) {
-  TriMesh m = makeUvSphere(Vec3f::Zero(), r, 16, 32);
-  for (Vec3f& p : m.vertices) {
-    if (p.x() > 1e-6f) p.x() += 0.5f * len;
-    if (p.x() < -1e-6f) p.x() -= 0.5f * len;
-  }
-  return m;
 }
 
 /// Ray-parity inside test for a closed mesh (brute force; a skewed ray direction).
@@ -217,11 +210,7 @@ TEST(BodyCollision, ResultsAreIdenticalForOneAndTwoThreads) {
     });
     return out;
   };
-  const std::vector<Vec3f> a = run(1), b = run(2);
-  ASSERT_EQ(a.size(), b.size());
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    ASSERT_EQ(std::memcmp(a[i].data(), b[i].data(), sizeof(float) * 3), 0) << i;
-  }
+  test::expectBitIdentical(run(1), run(2));
 }
 
 TEST(BodyCollision, LargeSheetOnAFineSphereStaysOutside) {
@@ -782,11 +771,7 @@ TEST(ClothCcd, LayerCollisionIsIdenticalForOneAndTwoThreads) {
     EXPECT_GT(hits, 0);
     return out;
   };
-  const std::vector<Vec3f> a = run(1), b = run(2);
-  ASSERT_EQ(a.size(), b.size());
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    ASSERT_EQ(std::memcmp(a[i].data(), b[i].data(), sizeof(float) * 3), 0) << i;
-  }
+  test::expectBitIdentical(run(1), run(2));
 }
 
 }  // namespace
