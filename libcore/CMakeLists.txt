@@ -26,6 +26,11 @@ simulcap_glob(CAMERA_SRC camera)
 simulcap_module(simulcap_camera SOURCES ${CAMERA_SRC}
   PUBLIC_DEPS simulcap_base Eigen3::Eigen opencv_core PRIVATE_DEPS opencv_imgproc TBB::tbb)
 
+# scene: the world frame (floor.json), the floor of a depth frame and the person mask.
+simulcap_glob(SCENE_SRC scene)
+simulcap_module(simulcap_scene SOURCES ${SCENE_SRC}
+  PUBLIC_DEPS simulcap_base simulcap_camera Eigen3::Eigen opencv_core PRIVATE_DEPS opencv_imgproc)
+
 simulcap_glob(RENDER_SRC render)
 simulcap_module(simulcap_render SOURCES ${RENDER_SRC}
   PUBLIC_DEPS simulcap_mesh simulcap_camera PRIVATE_DEPS TBB::tbb)

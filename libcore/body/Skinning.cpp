@@ -31,10 +31,11 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
   return m;
 }
 
-/// @brief Runs @p body(begin, end) over the vertices, split with TBB for large models.
+/// @brief Runs @p body(begin, end) over the vertices, split with TBB for large models
+/// unless @p parallel is false (then on the calling thread only: SkinningResults::parallel).
 template <class F>
-void forVertices(int n, const F& body) {
-  if (n < kParallelMinVertices) {
+void forVertices(int n, bool parallel, const F& body) {
+  if (!parallel || n < kParallelMinVertices) {
     body(0, n);
     return;
   }
@@ -92,18 +93,19 @@ void posedTransforms(const SkinningModel& model, const BodyPose& pose, bool shap
   }
 }
 
-/// @brief The vertex loop over [begin, end): LBS and the requested Jacobians.
-template <bool kPoseJac, bool kShapeJac>
-void skinVertices(const SkinningModel& model, SkinningWorkspace& ws, int begin, int end) {
-  const int S = model.shapeCount;
-  const double* rest = ws.restVertices.data();
+/// @brief The point loop over [begin, end): LBS and the requested Jacobians (kRestShape:
+/// the rest positions move with beta by restShapeDirs).
+template <bool kPoseJac, bool kShapeJac, bool kRestShape>
+void skinRange(const SkinInfluences& inf, const double* rest, const double* restShapeDirs,
+               const SkinningWorkspace& ws, SkinningResults& res, int begin, int end) {
+  const int S = res.shapeCount;
   const double* A = ws.skinTransforms.data();
-  double* out = ws.vertices.data();
+  double* out = res.vertices.data();
   for (int i = begin; i < end; ++i) {
     const double vx = rest[3 * i], vy = rest[3 * i + 1], vz = rest[3 * i + 2];
-    const int count = model.influenceCount[i];
-    const std::uint8_t* joints = model.influenceJoints.data() + kMaxInfluences * i;
-    const double* weights = model.influenceWeights.data() + kMaxInfluences * i;
+    const int count = inf.influenceCount[i];
+    const std::uint8_t* joints = inf.influenceJoints.data() + kMaxInfluences * i;
+    const double* weights = inf.influenceWeights.data() + kMaxInfluences * i;
     double x[kMaxInfluences][3];
     double v[3] = {0.0, 0.0, 0.0};
     for (int s = 0; s < count; ++s) {
@@ -118,11 +120,11 @@ void skinVertices(const SkinningModel& model, SkinningWorkspace& ws, int begin, 
 
     if constexpr (kPoseJac) {
       const unsigned full = (1u << count) - 1u;
-      double* lever = ws.rotationLevers.data();
-      for (int e = model.chainOffsets[i]; e < model.chainOffsets[i + 1]; ++e) {
-        const Eigen::Vector3d& pk = ws.jointPositions[model.chainJoints[e]];
-        const unsigned mask = model.chainMasks[e];
-        const double sw = model.chainWeights[e];
+      double* lever = res.rotationLevers.data();
+      for (int e = inf.chainOffsets[i]; e < inf.chainOffsets[i + 1]; ++e) {
+        const Eigen::Vector3d& pk = ws.jointPositions[inf.chainJoints[e]];
+        const unsigned mask = inf.chainMasks[e];
+        const double sw = inf.chainWeights[e];
         double u[3] = {v[0], v[1], v[2]};
         if (mask != full) {
           u[0] = u[1] = u[2] = 0.0;
@@ -139,16 +141,18 @@ void skinVertices(const SkinningModel& model, SkinningWorkspace& ws, int begin, 
     if constexpr (kShapeJac) {
       if (S == 0) continue;
       // J_beta = M S_i + sum_s w_s C_{j_s} with M = sum_s w_s Q_{j_s}, fused into one pass
-      // per row (unused slots point at a zero row with weight 0).
+      // per row (unused slots point at a zero row with weight 0; M S_i only if kRestShape).
       double M[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
       const double* C[kMaxInfluences];
       double wc[kMaxInfluences];
       for (int s = 0; s < kMaxInfluences; ++s) {
         if (s < count) {
-          const double* a = A + 12 * joints[s];
           const double w = weights[s];
-          for (int r = 0; r < 3; ++r) {
-            for (int c = 0; c < 3; ++c) M[3 * r + c] += w * a[4 * r + c];
+          if constexpr (kRestShape) {
+            const double* a = A + 12 * joints[s];
+            for (int r = 0; r < 3; ++r) {
+              for (int c = 0; c < 3; ++c) M[3 * r + c] += w * a[4 * r + c];
+            }
           }
           C[s] = ws.jointShapeTerms.data() + 3 * S * joints[s];
           wc[s] = w;
@@ -157,10 +161,10 @@ void skinVertices(const SkinningModel& model, SkinningWorkspace& ws, int begin, 
           wc[s] = 0.0;
         }
       }
-      const double* __restrict S0 = model.shapeDirs.data() + 3 * S * i;
-      const double* __restrict S1 = S0 + S;
-      const double* __restrict S2 = S1 + S;
-      double* __restrict Jb = ws.shapeJacobian.data() + 3 * S * i;
+      const double* __restrict S0 = kRestShape ? restShapeDirs + 3 * S * i : nullptr;
+      const double* __restrict S1 = kRestShape ? S0 + S : nullptr;
+      const double* __restrict S2 = kRestShape ? S1 + S : nullptr;
+      double* __restrict Jb = res.shapeJacobian.data() + 3 * S * i;
       for (int r = 0; r < 3; ++r) {
         double* __restrict row = Jb + S * r;
         const double m0 = M[3 * r], m1 = M[3 * r + 1], m2 = M[3 * r + 2];
@@ -170,8 +174,9 @@ void skinVertices(const SkinningModel& model, SkinningWorkspace& ws, int begin, 
         const double* __restrict C3 = C[3] + S * r;
         const double w0 = wc[0], w1 = wc[1], w2 = wc[2], w3 = wc[3];
         for (int c = 0; c < S; ++c) {
-          row[c] = m0 * S0[c] + m1 * S1[c] + m2 * S2[c] + w0 * C0[c] + w1 * C1[c] + w2 * C2[c] +
-                   w3 * C3[c];
+          double sum = 0.0;
+          if constexpr (kRestShape) sum = m0 * S0[c] + m1 * S1[c] + m2 * S2[c];
+          row[c] = sum + w0 * C0[c] + w1 * C1[c] + w2 * C2[c] + w3 * C3[c];
         }
       }
     }
@@ -211,42 +216,60 @@ SkinningModel SkinningModel::prepare(const BodyModel& body) {
     }
   }
 
-  m.influenceCount.resize(n);
-  m.influenceJoints.assign(kMaxInfluences * n, 0);
-  m.influenceWeights.assign(kMaxInfluences * n, 0.0);
-  m.chainOffsets.assign(1, 0);
   for (int i = 0; i < n; ++i) {
-    // Renormalised in double: float weights sum to 1 only within ~1e-7, which would make
-    // LBS move a vertex by (sum w) t instead of t. Exactly affine-invariant this way.
-    int count = 0;
-    double total = 0.0;
-    for (int s = 0; s < kMaxInfluences; ++s) total += body.skinWeights[i][s];
-    for (int s = 0; s < kMaxInfluences; ++s) {
-      if (body.skinWeights[i][s] <= 0.0f) continue;
-      m.influenceJoints[kMaxInfluences * i + count] =
-          static_cast<std::uint8_t>(body.skinJoints[i][s]);
-      m.influenceWeights[kMaxInfluences * i + count] = body.skinWeights[i][s] / total;
-      ++count;
-    }
-    m.influenceCount[i] = static_cast<std::uint8_t>(count);
-    for (int k = 0; k < kJointCount; ++k) {
-      unsigned mask = 0;
-      double sum = 0.0;
-      for (int s = 0; s < count; ++s) {
-        if (inSubtree(m.influenceJoints[kMaxInfluences * i + s], k)) {
-          mask |= 1u << s;
-          sum += m.influenceWeights[kMaxInfluences * i + s];
-        }
-      }
-      if (mask == 0) continue;
-      m.chainJoints.push_back(static_cast<std::uint8_t>(k));
-      m.chainMasks.push_back(static_cast<std::uint8_t>(mask));
-      m.chainWeights.push_back(sum);
-    }
-    m.chainOffsets.push_back(static_cast<std::int32_t>(m.chainJoints.size()));
+    std::array<double, kMaxInfluences> weights;
+    for (int s = 0; s < kMaxInfluences; ++s) weights[s] = body.skinWeights[i][s];
+    m.appendPoint(body.skinJoints[i], weights);
   }
   return m;
 }
+
+void SkinInfluences::appendPoint(const std::array<int, kMaxInfluences>& joints,
+                                 const std::array<double, kMaxInfluences>& weights) {
+  if (chainOffsets.empty()) chainOffsets.push_back(0);
+  const std::size_t base = influenceJoints.size();
+  influenceJoints.resize(base + kMaxInfluences, 0);
+  influenceWeights.resize(base + kMaxInfluences, 0.0);
+  std::uint8_t* slotJoints = influenceJoints.data() + base;
+  double* slotWeights = influenceWeights.data() + base;
+  int count = 0;
+  double total = 0.0;
+  for (int s = 0; s < kMaxInfluences; ++s) total += weights[s];
+  for (int s = 0; s < kMaxInfluences; ++s) {
+    if (weights[s] <= 0.0) continue;
+    slotJoints[count] = static_cast<std::uint8_t>(joints[s]);
+    slotWeights[count] = weights[s] / total;
+    ++count;
+  }
+  influenceCount.push_back(static_cast<std::uint8_t>(count));
+  for (int k = 0; k < kJointCount; ++k) {
+    unsigned mask = 0;
+    double sum = 0.0;
+    for (int s = 0; s < count; ++s) {
+      if (inSubtree(slotJoints[s], k)) {
+        mask |= 1u << s;
+        sum += slotWeights[s];
+      }
+    }
+    if (mask == 0) continue;
+    chainJoints.push_back(static_cast<std::uint8_t>(k));
+    chainMasks.push_back(static_cast<std::uint8_t>(mask));
+    chainWeights.push_back(sum);
+  }
+  chainOffsets.push_back(static_cast<std::int32_t>(chainJoints.size()));
+}
+
+void SkinningResults::resizeResults(int points, int chainEntries, int shapes) {
+  const std::size_t n = points;
+  const std::size_t S = shapes;
+  shapeCount = shapes;
+  vertices.assign(3 * n, 0.0);
+  rotationLevers.assign(3 * static_cast<std::size_t>(chainEntries), 0.0);
+  shapeJacobian.assign(3 * S * n, 0.0);
+  computed = 0;
+}
+
+Eigen::Matrix3d SkinningResults::rotationJacobian(int entry) const { return -skew(lever(entry)); }
 
 void SkinningWorkspace::resize(const SkinningModel& model) {
   const std::size_t n = model.vertexCount;
@@ -254,16 +277,12 @@ void SkinningWorkspace::resize(const SkinningModel& model) {
   shape.setZero(static_cast<Eigen::Index>(S));
   restVertices.assign(3 * n, 0.0);
   shapeValid = false;
+  posed = false;
   skinTransforms.assign(12 * kJointCount, 0.0);
   jointShapeTerms.assign(3 * S * (kJointCount + 1), 0.0);  // + a zero row (Skinning.cpp)
   jointPositionShapeJacobians.assign(3 * S * kJointCount, 0.0);
-  vertices.assign(3 * n, 0.0);
-  rotationLevers.assign(3 * static_cast<std::size_t>(model.chainEntryCount()), 0.0);
-  shapeJacobian.assign(3 * S * n, 0.0);
-  computed = 0;
+  resizeResults(model.vertexCount, model.chainEntryCount(), model.shapeCount);
 }
-
-Eigen::Matrix3d SkinningWorkspace::rotationJacobian(int entry) const { return -skew(lever(entry)); }
 
 void shapeBody(const SkinningModel& model, const Eigen::Ref<const Eigen::VectorXd>& shape,
                SkinningWorkspace& ws) {
@@ -283,8 +302,10 @@ void shapeBody(const SkinningModel& model, const Eigen::Ref<const Eigen::VectorX
   } else {
     ws.shape = shape;
   }
+  ws.posed = false;  // the transforms and results of an earlier call are of another shape
+  ws.computed = 0;
   const double* beta = ws.shape.data();
-  forVertices(model.vertexCount, [&](int begin, int end) {
+  forVertices(model.vertexCount, ws.parallel, [&](int begin, int end) {
     for (int i = begin; i < end; ++i) {
       const double* Si = model.shapeDirs.data() + 3 * S * i;
       for (int r = 0; r < 3; ++r) {
@@ -308,41 +329,66 @@ void skinBody(const SkinningModel& model, const BodyPose& pose,
               const Eigen::Ref<const Eigen::VectorXd>& shape, SkinningWorkspace& ws,
               unsigned outputs) {
   shapeBody(model, shape, ws);
-  const bool poseJac = (outputs & kSkinPoseJacobian) != 0;
-  const bool shapeJac = (outputs & kSkinShapeJacobian) != 0;
-  posedTransforms(model, pose, shapeJac, ws);
-  forVertices(model.vertexCount, [&](int begin, int end) {
-    if (poseJac && shapeJac) {
-      skinVertices<true, true>(model, ws, begin, end);
-    } else if (poseJac) {
-      skinVertices<true, false>(model, ws, begin, end);
-    } else if (shapeJac) {
-      skinVertices<false, true>(model, ws, begin, end);
-    } else {
-      skinVertices<false, false>(model, ws, begin, end);
-    }
-  });
-  ws.computed = outputs & kSkinAllJacobians;
+  posedTransforms(model, pose, (outputs & kSkinShapeJacobian) != 0, ws);
+  ws.posed = true;
+  skinning_detail::skinPoints(model, ws.restVertices.data(), model.shapeDirs.data(), ws,
+                              outputs, ws);
 }
 
 void denseVertexJacobian(
     const SkinningModel& model, const SkinningWorkspace& ws, int i,
     Eigen::Ref<Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>> out) {
-  const int S = model.shapeCount;
+  skinning_detail::denseJacobian(model, ws, i, out, "denseVertexJacobian");
+}
+
+namespace skinning_detail {
+
+void skinPoints(const SkinInfluences& influences, const double* rest,
+                const double* restShapeDirs, const SkinningWorkspace& ws, unsigned outputs,
+                SkinningResults& out) {
+  const bool poseJac = (outputs & kSkinPoseJacobian) != 0;
+  const bool shapeJac = (outputs & kSkinShapeJacobian) != 0;
+  const bool restShape = restShapeDirs != nullptr;
+  const SkinInfluences& inf = influences;
+  const double* dirs = restShapeDirs;
+  const int n = static_cast<int>(influences.influenceCount.size());
+  // The vertex-only and pose-only loops are one instantiation for every caller (bit for
+  // bit the same vertices and levers for the body and a surface bound like it).
+  forVertices(n, out.parallel, [&](int begin, int end) {
+    if (shapeJac && restShape) {
+      if (poseJac) return skinRange<true, true, true>(inf, rest, dirs, ws, out, begin, end);
+      return skinRange<false, true, true>(inf, rest, dirs, ws, out, begin, end);
+    }
+    if (shapeJac) {
+      if (poseJac) return skinRange<true, true, false>(inf, rest, dirs, ws, out, begin, end);
+      return skinRange<false, true, false>(inf, rest, dirs, ws, out, begin, end);
+    }
+    if (poseJac) return skinRange<true, false, false>(inf, rest, dirs, ws, out, begin, end);
+    return skinRange<false, false, false>(inf, rest, dirs, ws, out, begin, end);
+  });
+  out.computed = outputs & kSkinAllJacobians;
+}
+
+void denseJacobian(const SkinInfluences& influences, const SkinningResults& results, int i,
+                   Eigen::Ref<Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>> out,
+                   const char* caller) {
+  const int S = results.shapeCount;
   if (out.cols() != 3 * kJointCount + 3 + S) {
-    throw std::invalid_argument("denseVertexJacobian: expected " +
+    throw std::invalid_argument(std::string(caller) + ": expected " +
                                 std::to_string(3 * kJointCount + 3 + S) + " columns");
   }
-  if (ws.computed != kSkinAllJacobians) {
-    throw std::invalid_argument("denseVertexJacobian: last skinBody call lacks Jacobians");
+  if (results.computed != kSkinAllJacobians) {
+    throw std::invalid_argument(std::string(caller) + ": last call lacks Jacobians");
   }
   out.setZero();
-  for (int e = model.chainOffsets[i]; e < model.chainOffsets[i + 1]; ++e) {
-    out.block<3, 3>(0, 3 * model.chainJoints[e]) = ws.rotationJacobian(e);
+  for (int e = influences.chainOffsets[i]; e < influences.chainOffsets[i + 1]; ++e) {
+    out.block<3, 3>(0, 3 * influences.chainJoints[e]) = results.rotationJacobian(e);
   }
   out.block<3, 3>(0, 3 * kJointCount).setIdentity();
-  if (S > 0) out.rightCols(S) = ws.vertexShapeJacobian(i);
+  if (S > 0) out.rightCols(S) = results.vertexShapeJacobian(i);
 }
+
+}  // namespace skinning_detail
 
 Eigen::Matrix3d so3LeftJacobian(const Eigen::Vector3d& w) {
   const double a2 = w.squaredNorm();

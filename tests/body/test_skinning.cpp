@@ -4,10 +4,14 @@
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+#include <tbb/task_scheduler_observer.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <thread>
 
 #include "body/BodyModelIO.h"
 #include "body/Kinematics.h"
@@ -401,8 +405,8 @@ TEST_F(Skinning, WorkspaceIsReusedWithoutReallocation) {
   EXPECT_THROW(skinBody(model, BodyPose(), Eigen::VectorXd::Zero(2), ws), std::invalid_argument);
 }
 
-TEST(SkinningThreads, ResultsDoNotDependOnTheThreadCount) {
-  // 24 x 12 x 20 = 5760 vertices: above the parallel threshold.
+/// 24 x 12 x 20 = 5760 vertices: above the parallel threshold.
+BodyModel bigSyntheticBody() {
   BodyModel small = syntheticBody();
   BodyModel big = small;
   big.templateVertices.clear(), big.skinJoints.clear(), big.skinWeights.clear(),
@@ -418,7 +422,11 @@ TEST(SkinningThreads, ResultsDoNotDependOnTheThreadCount) {
     }
     big.shapeDirs.middleRows(3 * n * c, 3 * n) = small.shapeDirs;
   }
-  const SkinningModel model = SkinningModel::prepare(big);
+  return big;
+}
+
+TEST(SkinningThreads, ResultsDoNotDependOnTheThreadCount) {
+  const SkinningModel model = SkinningModel::prepare(bigSyntheticBody());
   const Eigen::VectorXd beta = Eigen::Vector3d(0.3, 0.2, -0.4);
   SkinningWorkspace one(model), many(model);
   {
@@ -429,6 +437,80 @@ TEST(SkinningThreads, ResultsDoNotDependOnTheThreadCount) {
   EXPECT_EQ(one.vertices, many.vertices);
   EXPECT_EQ(one.rotationLevers, many.rotationLevers);
   EXPECT_EQ(one.shapeJacobian, many.shapeJacobian);
+}
+
+/// Counts the TBB worker threads that join @p arena (on_scheduler_entry with is_worker).
+struct ArenaWorkerCounter : tbb::task_scheduler_observer {
+  std::atomic<int> workers{0};
+  explicit ArenaWorkerCounter(tbb::task_arena& arena) : tbb::task_scheduler_observer(arena) {
+    observe(true);
+  }
+  ~ArenaWorkerCounter() override { observe(false); }
+  void on_scheduler_entry(bool isWorker) override {
+    if (isWorker) ++workers;
+  }
+};
+
+TEST(SkinningThreads, SerialWorkspacesMatchParallelAndStayOnTheCallingThread) {
+  const SkinningModel model = SkinningModel::prepare(bigSyntheticBody());
+  ASSERT_GE(model.vertexCount, 4096);
+  const Eigen::VectorXd beta = Eigen::Vector3d(-0.2, 0.5, 0.7);
+  SkinningWorkspace parallel(model), serial(model);
+  serial.parallel = false;
+  EXPECT_TRUE(parallel.parallel);  // the default
+  serial.resize(model);
+  EXPECT_FALSE(serial.parallel);  // a policy: resize keeps it
+  skinBody(model, randomPose(21), beta, parallel, kSkinAllJacobians);
+  skinBody(model, randomPose(21), beta, serial, kSkinAllJacobians);
+  EXPECT_EQ(serial.vertices, parallel.vertices);
+  EXPECT_EQ(serial.rotationLevers, parallel.rotationLevers);
+  EXPECT_EQ(serial.shapeJacobian, parallel.shapeJacobian);
+
+  // Run inside an explicit arena: a parallel_for there would be offered to its workers; the
+  // serial call spawns no task, so no worker ever joins (this cannot fail spuriously: TBB
+  // sends workers only to an arena with work). Whether workers join the parallel calls is
+  // up to the scheduler, so that count is only recorded.
+  tbb::task_arena arena;  // the default concurrency (a larger one would warn on few cores)
+  ArenaWorkerCounter counter(arena);
+  arena.execute([&] {
+    for (unsigned seed = 22; seed < 26; ++seed) {
+      skinBody(model, randomPose(seed), beta * double(seed - 21), serial, kSkinAllJacobians);
+    }
+  });
+  EXPECT_EQ(counter.workers.load(), 0);
+  arena.execute([&] {
+    for (unsigned seed = 22; seed < 26; ++seed) {
+      skinBody(model, randomPose(seed), beta, parallel, kSkinAllJacobians);
+    }
+  });
+  RecordProperty("workers_joining_parallel_calls", counter.workers.load());
+
+  // Two threads at once, each with its own serial workspace and pose, as a solver's
+  // threads would: each equals the single-threaded result.
+  const BodyPose poses[2] = {randomPose(31, 1.0), randomPose(32, 1.0)};
+  SkinningWorkspace expected[2] = {SkinningWorkspace(model), SkinningWorkspace(model)};
+  SkinningWorkspace got[2] = {SkinningWorkspace(model), SkinningWorkspace(model)};
+  for (int t = 0; t < 2; ++t) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 1);
+    skinBody(model, poses[t], beta, expected[t], kSkinAllJacobians);
+    got[t].parallel = false;
+  }
+  std::thread threads[2];
+  for (int t = 0; t < 2; ++t) {
+    threads[t] = std::thread([&, t] {
+      for (int repeat = 0; repeat < 3; ++repeat) {
+        skinBody(model, poses[t], repeat == 1 ? Eigen::VectorXd(beta * 2.0) : beta, got[t],
+                 kSkinAllJacobians);
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  for (int t = 0; t < 2; ++t) {
+    EXPECT_EQ(got[t].vertices, expected[t].vertices) << "thread " << t;
+    EXPECT_EQ(got[t].rotationLevers, expected[t].rotationLevers) << "thread " << t;
+    EXPECT_EQ(got[t].shapeJacobian, expected[t].shapeJacobian) << "thread " << t;
+  }
+  EXPECT_NE(got[0].vertices, got[1].vertices);
 }
 
 TEST(So3, LeftJacobianMatchesDifferencesOfRodrigues) {

@@ -1,0 +1,161 @@
+/// The floor and the person mask on a ray-cast scene with exact depth: a camera 1 m above
+/// a floor, pitched down, a wall facing it, a standing cylinder (the person) with a thinner
+/// one half hidden behind it (the far arm), a small post to the side, a speck of flying
+/// pixels and a hole without measurement.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "scene/FloorDetection.h"
+#include "scene/PersonMask.h"
+
+namespace simulcap {
+namespace {
+
+struct Cylinder {
+  double x, z, radius, height;  ///< world: vertical axis through (x, 0, z)
+  int id;
+};
+
+struct Scene {
+  PinholeCamera camera{640, 480, 525, 525, 319.5, 239.5};
+  Eigen::Matrix3d camToWorld;                // R_wc
+  Eigen::Vector3d centre{0, 1.0, 0};         // camera centre, world (y up, floor y = 0)
+  double wallZ = -5.5;                       // wall plane z = wallZ, facing the camera
+  std::vector<Cylinder> cylinders{{0.0, -2.5, 0.2, 1.6, 1}, {0.28, -2.95, 0.08, 1.2, 2},
+                                  {1.6, -3.2, 0.1, 0.5, 3}};
+  cv::Mat depth, ids, height;  ///< metres; 0 floor, 1..3 cylinders, 4 wall; world y of the hit
+
+  explicit Scene(double pitchDeg = -10.0, double rollDeg = 0.0, bool withCylinders = true) {
+    if (!withCylinders) cylinders.clear();
+    camToWorld = Eigen::Vector3d(1, -1, -1).asDiagonal() *
+                 Eigen::AngleAxisd(pitchDeg * M_PI / 180, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+                 Eigen::AngleAxisd(rollDeg * M_PI / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    depth = cv::Mat(480, 640, CV_32FC1, cv::Scalar(0));
+    ids = cv::Mat(480, 640, CV_8UC1, cv::Scalar(255));
+    height = cv::Mat(480, 640, CV_32FC1, cv::Scalar(0));
+    for (int v = 0; v < 480; ++v)
+      for (int u = 0; u < 640; ++u) cast(u, v);
+  }
+
+  FloorPlane trueFloor() const {
+    FloorPlane f;
+    f.normal = camToWorld.transpose() * Eigen::Vector3d::UnitY();
+    f.offset = centre.y();
+    return f;
+  }
+
+ private:
+  void cast(int u, int v) {
+    const Eigen::Vector3d r((u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy, 1.0);
+    const Eigen::Vector3d d = camToWorld * r;  // p(s) = centre + s d, camera depth = s
+    double best = std::numeric_limits<double>::infinity();
+    int id = 255;
+    auto offer = [&](double s, int what) {
+      if (s > 1e-6 && s < best) {
+        best = s;
+        id = what;
+      }
+    };
+    if (d.y() < 0) offer(-centre.y() / d.y(), 0);
+    if (d.z() < 0) {  // the wall stands on a 0.1 m plinth gap, so no floor point is on it
+      const double s = (wallZ - centre.z()) / d.z();
+      if (centre.y() + s * d.y() > 0.1) offer(s, 4);
+    }
+    for (const Cylinder& c : cylinders) {
+      const double ox = centre.x() - c.x, oz = centre.z() - c.z;
+      const double a = d.x() * d.x() + d.z() * d.z(), b = 2 * (ox * d.x() + oz * d.z());
+      const double disc = b * b - 4 * a * (ox * ox + oz * oz - c.radius * c.radius);
+      if (disc < 0) continue;
+      const double s = (-b - std::sqrt(disc)) / (2 * a);
+      const double y = centre.y() + s * d.y();
+      if (y >= 0 && y <= c.height) offer(s, c.id);
+    }
+    if (id == 255) return;
+    depth.at<float>(v, u) = static_cast<float>(best);
+    ids.at<std::uint8_t>(v, u) = static_cast<std::uint8_t>(id);
+    height.at<float>(v, u) = static_cast<float>(centre.y() + best * d.y());
+  }
+};
+
+TEST(FloorDetection, FindsTheExactFloorAndNotTheBiggerWall) {
+  const Scene scene(-5.0, 0.0, false);  // floor and wall only
+  const int floorPx = cv::countNonZero(scene.ids == 0), wallPx = cv::countNonZero(scene.ids == 4);
+  ASSERT_GT(wallPx, floorPx);  // the wall is the biggest plane
+  FloorParams p;
+  p.maxDepthM = 8.0f;          // the wall is in range
+  const FloorFit fit = detectFloor(scene.depth, scene.camera, p);
+  const FloorDifference d = compareFloors(fit.plane, scene.trueFloor());
+  EXPECT_LT(d.angleDeg, 1e-3);
+  EXPECT_LT(d.offsetM, 1e-5);
+  EXPECT_LT(fit.rmsM, 1e-5);
+  EXPECT_NEAR(fit.inliers, floorPx, 0.01 * floorPx);
+  // Same frame, same floor.
+  const FloorFit again = detectFloor(scene.depth, scene.camera, p);
+  EXPECT_EQ(again.plane.normal, fit.plane.normal);
+  EXPECT_EQ(again.plane.offset, fit.plane.offset);
+}
+
+TEST(FloorDetection, RefusesAFloorTiltedBeyondTheLimitAndFramesWithoutOne) {
+  const Scene rolled(-10.0, 40.0, false);  // the floor's normal 40 degrees off the camera's -y
+  FloorParams p;
+  EXPECT_THROW(detectFloor(rolled.depth, rolled.camera, p), std::runtime_error);
+  p.maxTiltDeg = 45.0;
+  const FloorFit fit = detectFloor(rolled.depth, rolled.camera, p);
+  EXPECT_LT(compareFloors(fit.plane, rolled.trueFloor()).angleDeg, 1e-3);
+  const Scene level(25.0);  // pitched up: no floor in view
+  ASSERT_EQ(cv::countNonZero(level.ids == 0), 0);
+  EXPECT_THROW(detectFloor(level.depth, level.camera, FloorParams{}), std::runtime_error);
+  EXPECT_THROW(detectFloor(cv::Mat(10, 10, CV_32FC1), level.camera, FloorParams{}),
+               std::invalid_argument);
+}
+
+TEST(PersonMask, IsThePersonAndItsHiddenPartNotTheFloorWallPostOrSpeck) {
+  Scene scene;
+  const PersonMaskParams p;
+  cv::Mat person = (scene.ids == 1) | (scene.ids == 2);
+  ASSERT_GT(cv::countNonZero(scene.ids == 2), 200) << "the far arm shows beside the person";
+  // A hole without measurement inside the person, and a speck of flying pixels (depth
+  // between the person and the wall) three pixels off the silhouette.
+  cv::Rect box;
+  {
+    std::vector<cv::Point> pts;
+    cv::findNonZero(scene.ids == 1, pts);
+    box = cv::boundingRect(pts);
+  }
+  const cv::Point c(box.x + box.width / 2, box.y + box.height / 2);
+  scene.depth(cv::Rect(c.x - 2, c.y - 2, 5, 5)).setTo(0.0f);
+  const int speckU = box.x - 4;
+  scene.depth(cv::Rect(speckU - 1, c.y, 2, 2)).setTo(3.0f);
+  const PersonMask m = personMask(scene.depth, scene.camera, scene.trueFloor(), p);
+
+  // Every person pixel higher than the floor clearance is in; nothing beyond one ring of
+  // non-floor pixels around the person is.
+  const cv::Mat high = scene.height > float(p.floorClearanceM + 1e-3);
+  EXPECT_EQ(cv::countNonZero(person & high & ~m.mask), 0);
+  cv::Mat ring;
+  cv::dilate(person, ring, cv::getStructuringElement(cv::MORPH_CROSS, cv::Size(3, 3)));
+  EXPECT_EQ(cv::countNonZero(m.mask & ~ring), 0);
+  EXPECT_EQ(cv::countNonZero(m.mask & (scene.ids == 3)), 0) << "the post";
+  EXPECT_EQ(m.mask.at<std::uint8_t>(c.y, speckU), 0) << "the flying-pixel speck";
+  EXPECT_EQ(cv::countNonZero(m.mask(cv::Rect(c.x - 2, c.y - 2, 5, 5))), 25) << "the hole";
+
+  // Without the attachment the hidden part is lost; a tiny min_pixels aside, no person
+  // bigger than the frame can exist.
+  PersonMaskParams alone = p;
+  alone.attachGapM = 0.0;
+  const PersonMask a = personMask(scene.depth, scene.camera, scene.trueFloor(), alone);
+  EXPECT_GT(cv::countNonZero((scene.ids == 2) & high & ~a.mask), 100);
+  PersonMaskParams huge = p;
+  huge.minPixels = 640 * 480;
+  EXPECT_THROW(personMask(scene.depth, scene.camera, scene.trueFloor(), huge), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace simulcap
