@@ -1,5 +1,7 @@
 #include "body/Skinning.h"
 
+#include "body/PoseIncrement.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -428,17 +430,7 @@ Eigen::Matrix3d rotationIncrementPerAxisAngle(const BodyPose& pose, int joint) {
 }
 
 void applyPoseIncrement(const double* delta, BodyPose& pose) {
-  const std::array<Eigen::Matrix3d, kJointCount> Q = jointWorldRotations(pose);  // at the pose
-  for (int k = 0; k < kJointCount; ++k) {
-    const Eigen::Vector3d d(delta[3 * k], delta[3 * k + 1], delta[3 * k + 2]);
-    if (d.isZero(0.0)) continue;
-    const int p = kJointParents[k];
-    const Eigen::Vector3d local = p < 0 ? d : Eigen::Vector3d(Q[p].transpose() * d);
-    pose.rotations[k] =
-        matrixToAxisAngle(axisAngleToMatrix(local) * axisAngleToMatrix(pose.rotations[k]));
-  }
-  pose.translation += Eigen::Vector3d(delta[3 * kJointCount], delta[3 * kJointCount + 1],
-                                      delta[3 * kJointCount + 2]);
+  pose = PoseLinearization::at(pose).apply(delta);  // the map of PoseIncrement.h
 }
 
 }  // namespace simulcap

@@ -12,9 +12,19 @@
 
 #include "base/Json.h"
 #include "body/PosePriorCost.h"
+#include "body/Skinning.h"
 
 namespace simulcap {
 namespace {
+
+/// r = x: holds a block at 0.
+struct ZeroCost {
+  template <class T>
+  bool operator()(const T* x, T* r) const {
+    for (int c = 0; c < 3; ++c) r[c] = x[c];
+    return true;
+  }
+};
 
 PosePrior shippedPrior() {
   return PosePrior::read(std::filesystem::path(SIMULCAP_SOURCE_DIR) / "datasets/body/pose_prior.json");
@@ -172,6 +182,128 @@ TEST(PosePriorCost, MinimisingThePriorFindsALikelyPose) {
   int k = -1;
   prior.energy(theta, &k);
   EXPECT_LT((theta - prior.mean(k)).norm(), 1e-3);  // the mode of its component
+}
+
+
+/// A linearisation pose: component 0's mean on the prior joints, a turned root.
+BodyPose poseAtMean(const PosePrior& prior, int k, double offset) {
+  BodyPose pose;
+  const std::vector<int>& joints = prior.joints();
+  for (std::size_t j = 0; j < joints.size(); ++j) {
+    pose.rotations[joints[j]] = prior.mean(k).segment<3>(3 * j) + Eigen::Vector3d::Constant(offset);
+  }
+  pose.rotations[0] = Eigen::Vector3d(0.1, 2.9, 0.05);
+  return pose;
+}
+
+/// Increments for every prior joint (3 each), deterministic.
+std::vector<Eigen::Vector3d> someIncrements(int n, double scale) {
+  std::vector<Eigen::Vector3d> d(n);
+  for (int j = 0; j < n; ++j) d[j] = scale * Eigen::Vector3d(std::sin(1.1 * j), std::cos(0.7 * j + 1), std::sin(0.3 * j + 2));
+  return d;
+}
+
+TEST(PosePriorIncrementCost, ResidualIsTheIndependentPriorAtTheIncrementedPose) {
+  const std::filesystem::path file =
+      std::filesystem::path(SIMULCAP_SOURCE_DIR) / "datasets/body/pose_prior.json";
+  const PosePrior prior = PosePrior::read(file);
+  const IndependentPrior ref(file);
+  const BodyPose pose = poseAtMean(prior, 0, 0.05);
+  const PoseLinearization lin = PoseLinearization::at(pose);
+  const int n = static_cast<int>(prior.joints().size()), d = prior.dimension();
+  const double w = 0.1;
+  PosePriorIncrementCost cost(prior, lin, w);
+  ASSERT_EQ(cost.parameter_block_sizes().size(), static_cast<std::size_t>(n));
+  for (double scale : {0.0, 0.05, 0.3}) {
+    const std::vector<Eigen::Vector3d> inc = someIncrements(n, scale);
+    std::vector<const double*> params;
+    double full[75] = {};
+    for (int j = 0; j < n; ++j) {
+      params.push_back(inc[j].data());
+      for (int c = 0; c < 3; ++c) full[3 * prior.joints()[j] + c] = inc[j][c];
+    }
+    Eigen::VectorXd r(d + 1);
+    ASSERT_TRUE(cost.Evaluate(params.data(), r.data(), nullptr));
+    BodyPose moved = pose;
+    applyPoseIncrement(full, moved);  // the step a solver takes
+    const double e = ref.energy(prior.select(moved));
+    EXPECT_NEAR(r.squaredNorm() / (w * w), e - ref.minNegLogC, 1e-6 * (1 + std::abs(e))) << scale;
+  }
+}
+
+TEST(PosePriorIncrementCost, BlockJacobiansMatchCentralDifferencesAtZeroAndAway) {
+  const PosePrior prior = shippedPrior();
+  const PoseLinearization lin = PoseLinearization::at(poseAtMean(prior, 1, -0.1));
+  const int n = static_cast<int>(prior.joints().size()), d = prior.dimension();
+  PosePriorIncrementCost cost(prior, lin, 0.3);
+  int k = -1;
+  prior.energy(prior.select(lin.pose), &k);
+  cost.fixComponent(k);  // no switch of the minimum inside the differences
+  for (double scale : {0.0, 0.2}) {
+    std::vector<Eigen::Vector3d> inc = someIncrements(n, scale);
+    std::vector<const double*> params;
+    for (int j = 0; j < n; ++j) params.push_back(inc[j].data());
+    std::vector<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> jac(n);
+    std::vector<double*> jacs;
+    for (int j = 0; j < n; ++j) {
+      jac[j].resize(d + 1, 3);
+      jacs.push_back(jac[j].data());
+    }
+    Eigen::VectorXd r(d + 1), rp(d + 1), rm(d + 1);
+    ASSERT_TRUE(cost.Evaluate(params.data(), r.data(), jacs.data()));
+    for (int j = 0; j < n; ++j) {
+      for (int c = 0; c < 3; ++c) {
+        const double keep = inc[j][c];
+        inc[j][c] = keep + 1e-6;
+        cost.Evaluate(params.data(), rp.data(), nullptr);
+        inc[j][c] = keep - 1e-6;
+        cost.Evaluate(params.data(), rm.data(), nullptr);
+        inc[j][c] = keep;
+        EXPECT_LT(((rp - rm) / 2e-6 - jac[j].col(c)).norm(), 1e-5 * (1 + jac[j].col(c).norm()))
+            << "block " << j << " column " << c << " scale " << scale;
+      }
+    }
+  }
+}
+
+TEST(PosePriorIncrementCost, SitsBesidePerJointBlocksAndOuterIterationsReachAMode) {
+  // A problem on the tracker's layout: one 3-D increment block per joint (root included,
+  // which only a data term sees) and the prior on its joints' blocks. Outer iterations
+  // re-linearise at the result, reset the blocks to 0 and fix k* of the new pose.
+  const PosePrior prior = shippedPrior();
+  BodyPose pose = poseAtMean(prior, 2, 0.35);
+  const double before = prior.energy(prior.select(pose));
+  PoseLinearization lin = PoseLinearization::at(pose);
+  std::array<Eigen::Vector3d, kJointCount> blocks;
+  for (int outer = 0; outer < 6; ++outer) {
+    for (auto& b : blocks) b.setZero();
+    ceres::Problem problem;
+    auto* cost = new PosePriorIncrementCost(prior, lin, 1.0);
+    int k = -1;
+    prior.energy(prior.select(lin.pose), &k);
+    cost->fixComponent(k);
+    std::vector<double*> params;
+    for (int j : prior.joints()) params.push_back(blocks[j].data());
+    problem.AddResidualBlock(cost, nullptr, params);
+    // The root's block beside them, held by a data term of its own (here: stay at 0).
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ZeroCost, 3, 3>(new ZeroCost),
+                             nullptr, blocks[0].data());
+    ceres::Solver::Options options;
+    options.max_num_iterations = 20;
+    ceres::Solver::Summary summary;
+    ceres::Solve(options, &problem, &summary);
+    ASSERT_TRUE(summary.IsSolutionUsable()) << summary.FullReport();
+    double delta[75] = {};
+    for (int j = 0; j < kJointCount; ++j)
+      for (int c = 0; c < 3; ++c) delta[3 * j + c] = blocks[j][c];
+    pose = lin.apply(delta);
+    lin = PoseLinearization::at(pose);
+  }
+  EXPECT_LT(prior.energy(prior.select(pose)), before - 10.0);
+  int k = -1;
+  prior.energy(prior.select(pose), &k);
+  EXPECT_LT((prior.select(pose) - prior.mean(k)).norm(), 1e-3);  // the mode of its component
+  EXPECT_LT((pose.rotations[0] - Eigen::Vector3d(0.1, 2.9, 0.05)).norm(), 1e-9);
 }
 
 }  // namespace
