@@ -6,6 +6,7 @@
 
 #include "base/Error.h"
 #include "base/Log.h"
+#include "body/BodyModelIO.h"
 #include "body/Retarget.h"
 #include "body/Skinning.h"
 #include "config/Config.h"
@@ -45,14 +46,6 @@ GarmentType garmentFrom(const Config& c, const std::string& key, bool upper) {
 
 void positive(double v, const std::string& key) {
   if (!(v > 0.0) || !std::isfinite(v)) throw UsageError("config: " + key + " must be > 0");
-}
-
-/// Rest joints of a body model at its template (beta = 0).
-JointPositions restJointsOf(const BodyModel& body) {
-  const SkinningModel skin = SkinningModel::prepare(body);
-  SkinningWorkspace ws(skin);
-  shapeBody(skin, Eigen::VectorXd(), ws);
-  return ws.restJoints;
 }
 
 }  // namespace
@@ -166,7 +159,7 @@ SynthGenerator::SynthGenerator(const SynthSpec& spec, const BodyModel& pipelineB
   }
   logInfo("synth: ground-truth body (shape drawn, perturbed off the model)");
   gtBody_ = perturbBody(pipelineBody, beta_, spec.perturbation, seed, &perturbation_);
-  restJoints_ = restJointsOf(gtBody_);
+  restJoints_ = bodyRestJoints(gtBody_);
 
   // Motion: turn-around, then the performance.
   TurnaroundOptions turn;
@@ -214,6 +207,7 @@ SynthGenerator::SynthGenerator(const SynthSpec& spec, const BodyModel& pipelineB
   const int blend = static_cast<int>(std::lround(spec.blendS * spec.fps));
   poses_ = blendSequences(turnaround, performance, blend, &restJoints_);
   poses_.source = spec.motion;
+  poses_.restJoints = restJoints_;  // gt/body/poses.json belongs to gt/body/model.body
   turnaroundFrames_ = static_cast<int>(turnaround.frames.size());
 
   // Cameras. The world is the body frame (y up, floor y = 0, subject at the origin).

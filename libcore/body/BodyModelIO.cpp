@@ -1,5 +1,7 @@
 #include "body/BodyModelIO.h"
 
+#include "body/Skinning.h"
+
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -394,6 +396,26 @@ PoseSequence readPoseSequence(const std::filesystem::path& path) {
   if (json.contains("source")) seq.source = jsonField<std::string>(json, "source", path);
   seq.firstFrame = jsonFirstFrame(json, path);
   requireJointNames(json, "joint_names", path);
+  if (json.contains("rest_joints")) {
+    const OrderedJson& r = json.at("rest_joints");
+    if (!r.is_array() || r.size() != kJointCount) {
+      throw InputError(path, "\"rest_joints\" must hold the 24 rest joints, [x, y, z] each");
+    }
+    JointPositions rest;
+    for (int k = 0; k < kJointCount; ++k) {
+      const OrderedJson& p = r[k];
+      bool ok = p.is_array() && p.size() == 3;
+      for (int c = 0; ok && c < 3; ++c) {
+        ok = p[c].is_number() && std::isfinite(p[c].get<double>());
+        if (ok) rest[k][c] = p[c].get<double>();
+      }
+      if (!ok) {
+        throw InputError(path, "\"rest_joints\"[" + std::to_string(k) +
+                                   "] must be 3 finite numbers");
+      }
+    }
+    seq.restJoints = rest;
+  }
   if (!json.contains("frames") || !json.at("frames").is_array()) {
     throw InputError(path, "missing array \"frames\"");
   }
@@ -433,6 +455,16 @@ void writePoseSequence(const std::filesystem::path& path, const PoseSequence& se
   text += "  \"source\": " + OrderedJson(sequence.source).dump() + ",\n";
   text += "  \"first_frame\": " + std::to_string(sequence.firstFrame) + ",\n";
   text += "  \"joint_names\": " + jointNamesJson().dump() + ",\n";
+  if (sequence.restJoints) {
+    text += "  \"rest_joints\": [";
+    for (int k = 0; k < kJointCount; ++k) {
+      const Eigen::Vector3d& p = (*sequence.restJoints)[k];
+      if (!p.allFinite()) throw std::invalid_argument("writePoseSequence: rest joint not finite");
+      text += (k ? ", [" : "[") + OrderedJson(p.x()).dump() + ", " + OrderedJson(p.y()).dump() +
+              ", " + OrderedJson(p.z()).dump() + "]";
+    }
+    text += "],\n";
+  }
   text += "  \"frames\": [";
   for (std::size_t f = 0; f < sequence.frames.size(); ++f) {
     const Eigen::Matrix<double, 75, 1> v = sequence.frames[f].toVector();
@@ -449,6 +481,29 @@ void writePoseSequence(const std::filesystem::path& path, const PoseSequence& se
   }
   text += sequence.frames.empty() ? "]\n}\n" : "\n  ]\n}\n";
   writeTextAtomic(path, text);
+}
+
+void requirePosesMatchBody(const PoseSequence& poses, const JointPositions& bodyRestJoints,
+                           const std::filesystem::path& posesFile,
+                           const std::filesystem::path& bodyFile, double toleranceM) {
+  if (!poses.restJoints) return;
+  for (int k = 0; k < kJointCount; ++k) {
+    const double d = ((*poses.restJoints)[k] - bodyRestJoints[k]).norm();
+    if (!(d <= toleranceM)) {
+      throw InputError(posesFile,
+                       "made for another body: rest joint " + std::string(kJointNames[k]) +
+                           " lies " + std::to_string(d * 1e3) + " mm from that of " +
+                           bodyFile.string() + " (tolerance " + std::to_string(toleranceM * 1e3) +
+                           " mm); give the body file the poses belong to");
+    }
+  }
+}
+
+JointPositions bodyRestJoints(const BodyModel& model, const Eigen::VectorXd& beta) {
+  const SkinningModel skin = SkinningModel::prepare(model);
+  SkinningWorkspace ws(skin);
+  shapeBody(skin, beta, ws);
+  return ws.restJoints;
 }
 
 }  // namespace simulcap

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "body/BodyModel.h"
+#include "body/Kinematics.h"
 
 namespace simulcap {
 
@@ -43,5 +44,16 @@ PoseSequence readPoseSequence(const std::filesystem::path& path);
 /// @brief Atomically writes @p sequence as pose-sequence JSON (one frame per line, doubles
 /// with round-trip precision).
 void writePoseSequence(const std::filesystem::path& path, const PoseSequence& sequence);
+
+/// @brief Throws InputError naming @p posesFile when its poses were made for another body:
+/// a rest joint of the file differs from @p bodyRestJoints (the body of @p bodyFile at the
+/// shape in use, bodyRestJoints()) by more than @p toleranceM. A file without rest joints
+/// (older files) cannot be checked and passes.
+void requirePosesMatchBody(const PoseSequence& poses, const JointPositions& bodyRestJoints,
+                           const std::filesystem::path& posesFile,
+                           const std::filesystem::path& bodyFile, double toleranceM = 1e-3);
+
+/// @brief The rest (T-pose) joints J(beta) of @p model; an empty @p beta means 0.
+JointPositions bodyRestJoints(const BodyModel& model, const Eigen::VectorXd& beta = {});
 
 }  // namespace simulcap

@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -63,6 +64,10 @@ struct PoseSequence {
   int firstFrame = 0;
   std::vector<BodyPose> frames;
   std::string source;  ///< where it came from (file, clip), for manifests
+  /// Rest (T-pose) joints of the body the poses move, at its shape ("rest_joints" in the
+  /// file): a pose moves a body about its own joints, so a consumer given poses and a body
+  /// checks they belong together (requirePosesMatchBody). Absent in older files.
+  std::optional<std::array<Eigen::Vector3d, kJointCount>> restJoints;
 };
 
 }  // namespace simulcap

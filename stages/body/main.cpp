@@ -201,6 +201,8 @@ StageCommand exportCommand() {
             bool animated = false;
             if (a.given("poses")) {
               poses = readPoseSequence(a.value("poses"));
+              requirePosesMatchBody(poses, bodyRestJoints(model, beta), a.value("poses"),
+                                    a.given("body") ? a.value("body") : "the default body");
               animated = true;
             } else if (a.given("bvh")) {
               poses = importClip(a.value("bvh"), model, beta, a.doubleValue("fps"), a.value("map"));
@@ -250,8 +252,8 @@ StageCommand convertBvhCommand() {
             }
             const BodyModel model = loadBody(ctx);
             const Eigen::VectorXd beta = parseShape(a.value("shape"), model.shapeCount());
-            const PoseSequence poses =
-                importClip(clip, model, beta, a.doubleValue("fps"), a.value("map"));
+            PoseSequence poses = importClip(clip, model, beta, a.doubleValue("fps"), a.value("map"));
+            poses.restJoints = bodyRestJoints(model, beta);  // the body these poses move
             StageOutput& out = ctx.openOutput(inputs);
             out.write("poses.json", [&](const fs::path& tmp) { writePoseSequence(tmp, poses); });
             std::vector<TriMesh> shown;

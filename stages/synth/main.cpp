@@ -221,7 +221,9 @@ int main(int argc, char** argv) {
       info["note"] =
           "The ground-truth body: the pipeline's model at shape 'drawn_shape', then perturbed "
           "off the model (model.body holds the result, used at shape 0; poses.json its pose "
-          "per frame, body frame y up). world_to_main maps the body frame to the main camera.";
+          "per frame, for that body only). The world frame is the floor frame: y up, floor "
+          "y = 0, origin under the pelvis at frame 0, +z towards the main camera; "
+          "world_to_main maps it to the main camera.";
       info["drawn_shape"] = std::vector<double>(gen.drawnShape().data(),
                                                 gen.drawnShape().data() + gen.drawnShape().size());
       const BodyPerturbationInfo& p = gen.perturbationInfo();

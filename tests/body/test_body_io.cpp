@@ -320,6 +320,45 @@ TEST(PoseSequenceIO, FirstFrameRoundTripsAndOldFilesRead) {
   EXPECT_FALSE(std::filesystem::exists(dir / "bad.json"));
 }
 
+TEST(PoseSequenceIO, RestJointsRoundTripAndPosesForAnotherBodyAreRejected) {
+  TempDir dir;
+  PoseSequence seq = randomSequence();
+  JointPositions rest;
+  for (int k = 0; k < kJointCount; ++k) rest[k] = Eigen::Vector3d(0.01 * k, 0.9 - 0.03 * k, 0.002 * k);
+  seq.restJoints = rest;
+  writePoseSequence(dir / "poses.json", seq);
+  const PoseSequence back = readPoseSequence(dir / "poses.json");
+  ASSERT_TRUE(back.restJoints.has_value());
+  for (int k = 0; k < kJointCount; ++k) EXPECT_EQ((*back.restJoints)[k], rest[k]) << k;
+  // The body they belong to passes (within a millimetre); another one is named.
+  EXPECT_NO_THROW(requirePosesMatchBody(back, rest, dir / "poses.json", "mine.body"));
+  JointPositions other = rest;
+  other[4].y() += 0.002;
+  expectInputError([&] { requirePosesMatchBody(back, other, dir / "poses.json", "other.body"); },
+                   dir / "poses.json", "made for another body: rest joint left_knee lies 2.0");
+  // A file without rest joints (older files) cannot be checked and passes.
+  seq.restJoints.reset();
+  writePoseSequence(dir / "old.json", seq);
+  const PoseSequence old = readPoseSequence(dir / "old.json");
+  EXPECT_FALSE(old.restJoints.has_value());
+  EXPECT_NO_THROW(requirePosesMatchBody(old, other, dir / "old.json", "other.body"));
+  // bodyRestJoints is the regressed rest skeleton at the shape (smallBody: joint k = the
+  // mean of vertices 2k and 2k + 1).
+  const BodyModel body = smallBody();
+  const Eigen::VectorXd beta = Eigen::Vector2d(0.5, -1.0);
+  const JointPositions j0 = bodyRestJoints(body), jb = bodyRestJoints(body, beta);
+  for (int k = 0; k < kJointCount; ++k) {
+    const Eigen::Vector3d v0 = body.templateVertices[2 * k].cast<double>();
+    const Eigen::Vector3d v1 = body.templateVertices[2 * k + 1].cast<double>();
+    EXPECT_LT((j0[k] - 0.5 * (v0 + v1)).norm(), 1e-6) << k;
+    Eigen::Vector3d shift = Eigen::Vector3d::Zero();
+    for (int i : {2 * k, 2 * k + 1})
+      for (int c = 0; c < 3; ++c)
+        shift[c] += 0.5 * (body.shapeDirs.row(3 * i + c).cast<double>() * beta)(0);
+    EXPECT_LT((jb[k] - j0[k] - shift).norm(), 1e-6) << k;
+  }
+}
+
 /// Writes a valid sequence, edits its JSON with @p edit and expects @p problem.
 void expectPoseFileRejected(const std::function<void(Json&)>& edit, const std::string& problem) {
   TempDir dir;
@@ -347,6 +386,14 @@ TEST(PoseSequenceIO, BadFilesNameTheFileAndTheFrame) {
                          "\"first_frame\" must be an integer >= 0, got -3");
   expectPoseFileRejected([](Json& j) { j["first_frame"] = "2"; },
                          "\"first_frame\" must be an integer >= 0, got \"2\"");
+  expectPoseFileRejected([](Json& j) { j["rest_joints"] = Json::array({{0, 0, 0}}); },
+                         "\"rest_joints\" must hold the 24 rest joints");
+  expectPoseFileRejected(
+      [](Json& j) {
+        j["rest_joints"] = Json::array();
+        for (int k = 0; k < 24; ++k) j["rest_joints"].push_back({0, k == 5 ? Json("a") : Json(1), 0});
+      },
+      "\"rest_joints\"[5] must be 3 finite numbers");
   expectPoseFileRejected([](Json& j) { j.erase("fps"); }, "missing field \"fps\"");
   expectPoseFileRejected([](Json& j) { j.erase("frames"); }, "missing array \"frames\"");
   expectPoseFileRejected([](Json& j) { j["format"] = "bvh"; },

@@ -13,7 +13,7 @@ add_dependencies(test_stage_framework_cli simulcap-testscene simulcap-inspect si
 simulcap_test(test_preview_cli SOURCES test_preview_cli.cpp DEPS simulcap_io simulcap_volume opencv_imgcodecs)
 add_dependencies(test_preview_cli simulcap-preview)
 
-simulcap_test(test_body_cli SOURCES test_body_cli.cpp DEPS simulcap_io nlohmann_json::nlohmann_json opencv_imgcodecs)
+simulcap_test(test_body_cli SOURCES test_body_cli.cpp DEPS simulcap_io simulcap_body nlohmann_json::nlohmann_json opencv_imgcodecs)
 target_compile_definitions(test_body_cli PRIVATE
   SIMULCAP_CMU_DIR="${PROJECT_SOURCE_DIR}/datasets/body/cmu")
 add_dependencies(test_body_cli simulcap-body)

@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "CliTest.h"
+#include "body/BodyModelIO.h"
 #include "io/GlbIO.h"
 #include "io/PlyIO.h"
 
@@ -87,6 +88,23 @@ TEST_F(BodyCli, GalleryDrawsEveryPictureOfTheBody) {
   // The garments picture: three rows (outfits) of four views, taller than wide per view.
   const cv::Mat garments = cv::imread((tmp_ / "g/garments.png").string());
   EXPECT_GT(garments.rows, 3 * (garments.cols / 4));
+}
+
+TEST_F(BodyCli, PosesKnowTheirBodyAndAnotherBodyIsRefused) {
+  // convert-bvh records the rest joints of the body (at --shape) the poses move; export
+  // with those poses on the body at another shape is bad input naming the poses file.
+  const RunResult c = run("body", {"convert-bvh", kCmu + "/02_01.bvh", "--shape", "1.5",
+                                   "--output", (tmp_ / "clip").string(), "--quiet"});
+  ASSERT_EQ(c.code, 0) << c.err;
+  const fs::path poses = tmp_ / "clip/poses.json";
+  EXPECT_TRUE(readPoseSequence(poses).restJoints.has_value());
+  EXPECT_BAD_INPUT(run("body", {"export", "--poses", poses.string(), "--output",
+                                (tmp_ / "wrong").string()}),
+                   "poses.json", "made for another body");
+  EXPECT_FALSE(fs::exists(tmp_ / "wrong"));
+  const RunResult ok = run("body", {"export", "--poses", poses.string(), "--shape", "1.5",
+                                    "--output", (tmp_ / "right").string(), "--quiet"});
+  EXPECT_EQ(ok.code, 0) << ok.err;
 }
 
 TEST_F(BodyCli, BadInputsExitTwoAndWriteNothing) {
