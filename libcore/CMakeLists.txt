@@ -86,6 +86,13 @@ simulcap_module(simulcap_garment SOURCES ${GARMENT_SRC}
   PUBLIC_DEPS simulcap_base simulcap_mesh simulcap_body simulcap_cloth Eigen3::Eigen opencv_core
   PRIVATE_DEPS TBB::tbb CGAL::CGAL)
 
+# track: the articulated body tracker (paper Sec. 4.1): depth observations, the energy's
+# terms as Gauss-Newton rows, the per-frame ICP kernel.
+simulcap_glob(TRACK_SRC track)
+simulcap_module(simulcap_track SOURCES ${TRACK_SRC}
+  PUBLIC_DEPS simulcap_base simulcap_camera simulcap_body simulcap_render Eigen3::Eigen opencv_core
+  PRIVATE_DEPS TBB::tbb)
+
 # eval: the metric kernels every report shares (point-to-mesh, chamfer, visibility split,
 # MPJPE / PA-MPJPE, per-label IoU).
 simulcap_glob(EVAL_SRC eval)

@@ -1,0 +1,93 @@
+#pragma once
+/// @file BodyTracker.h
+/// @brief The articulated body tracker's per-frame kernel (paper Sec. 4.1, Eq. 1): ICP
+/// iterations of projective correspondences and one Gauss-Newton step each on the energy
+/// l_data E_data + l_behind E_behind + l_pri E_pri (TrackingTerms.h) over the 75 pose
+/// increments. Stages (fuse, track-body) and the real-time loop call track() per frame.
+///
+/// Per ICP iteration: skin the body at the pose (levers), render it from the main camera
+/// (z-buffer, back faces culled) for visibility, search data and behind pairs, fix the
+/// prior's mixture component at the pose, assemble the normal equations (Huber weights on
+/// the data rows), solve with Levenberg damping (hands frozen: outside the prior) and
+/// apply the step (PoseLinearization::apply). After the last iteration the terms are
+/// evaluated once more at the result, so the reported energies are the final pose's.
+
+#include <Eigen/Core>
+#include <memory>
+
+#include "body/BodyModel.h"
+#include "body/PosePrior.h"
+#include "body/Skinning.h"
+#include "render/Rasterizer.h"
+#include "track/DepthObservation.h"
+#include "track/TrackParams.h"
+#include "track/TrackingTerms.h"
+
+namespace simulcap {
+
+/// @brief Each term's value at a pose (unweighted sums: m^2 for data and behind, the
+/// prior's units for the prior) and the pair counts that made them.
+struct BodyTrackEnergies {
+  double data = 0, behind = 0, prior = 0;
+  int dataPairs = 0, behindPairs = 0;
+  int visibleVertices = 0;
+  /// @brief l_data data + l_behind behind + l_pri prior.
+  double total(const BodyTrackParams& p, int iteration) const {
+    return p.lambdaData * data + p.lambdaBehindAt(iteration) * behind + p.lambdaPrior * prior;
+  }
+};
+
+struct BodyTrackResult {
+  BodyPose pose;
+  BodyTrackEnergies energies;  ///< at the result
+  int iterations = 0;
+};
+
+class BodyTracker {
+ public:
+  /// @brief @p model at shape @p shape (empty = 0); @p prior may be null (no prior term)
+  /// and must outlive the tracker.
+  BodyTracker(const BodyModel& model, const Eigen::VectorXd& shape, const PosePrior* prior,
+              const BodyTrackParams& params, const PinholeCamera& camera);
+
+  /// @brief Tracks one frame from @p start (icpIterations iterations, every joint).
+  BodyTrackResult track(const DepthObservation& obs, const BodyPose& start);
+  /// @brief Fits from a start far off (initialisation, recovery after a loss), coarse to
+  /// fine: icpIterations with the root alone, then with the torso (pelvis, hips, spine),
+  /// then @p rounds times track(). A limb started 20 degrees off overlaps the torso in the
+  /// image and pulls it into a twist unless the torso is placed first (measured: 3 of 9
+  /// perturbed starts stuck at 20-40 mm without the first two stages, none of those with).
+  BodyTrackResult fit(const DepthObservation& obs, const BodyPose& start, int rounds = 2);
+  /// @brief The terms at @p pose (skins, renders, searches; no step).
+  BodyTrackEnergies evaluate(const DepthObservation& obs, const BodyPose& pose);
+
+  const BodyTrackParams& params() const { return params_; }
+  void setParams(const BodyTrackParams& params) { params_ = params; }
+  const SkinningModel& skinning() const { return skin_; }
+  /// @brief The last skinning (vertices and levers at the last pose linearised).
+  const SkinningWorkspace& workspace() const { return ws_; }
+  /// @brief The world-frame vertex normals of the last skinning.
+  const std::vector<double>& vertexNormals() const { return normals_; }
+
+ private:
+  /// @brief Skins @p pose with levers, renders, searches the pairs into members.
+  void linearise(const DepthObservation& obs, const BodyPose& pose);
+  BodyTrackEnergies energiesOfPairs() const;
+  /// @brief icpIterations steps with the increments of @p frozen held at 0.
+  BodyPose iterate(const DepthObservation& obs, BodyPose pose, const std::vector<int>& frozen);
+
+  BodyTrackParams params_;
+  const PosePrior* prior_;
+  Eigen::VectorXd shape_;
+  SkinningModel skin_;
+  SkinningWorkspace ws_;
+  TriMesh cameraMesh_;
+  Rasterizer raster_;
+  std::vector<double> normals_;
+  std::vector<DataPair> data_;
+  std::vector<BehindPair> behind_;
+  BodyPose pose_;
+  int visible_ = 0;
+};
+
+}  // namespace simulcap

@@ -1,0 +1,68 @@
+#include "track/TrackParams.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "base/Error.h"
+#include "config/Config.h"
+
+namespace simulcap {
+
+BodyTrackParams BodyTrackParams::fromConfig(const Config& c) {
+  BodyTrackParams p;
+  p.icpIterations = c.get<int>("track.icp_iterations");
+  p.lambdaData = c.get<double>("track.lambda_data");
+  p.lambdaPrior = c.get<double>("track.lambda_prior");
+  p.depthToModelStep = c.get<int>("track.depth_to_model_step");
+  p.lambdaBehind = c.get<std::vector<double>>("track.lambda_behind");
+  p.behindSigmaM = c.get<double>("track.behind_sigma_m");
+  p.behindMarginM = c.get<double>("track.behind_margin_m");
+  p.behindSearchPx = c.get<int>("track.behind_search_px");
+  p.dataMaxDistanceM = c.get<double>("track.data_max_distance_m");
+  p.dataMinNormalCos = c.get<double>("track.data_min_normal_cos");
+  p.robustScaleM = c.get<double>("track.robust_scale_m");
+  p.visibilityToleranceM = c.get<double>("track.visibility_tolerance_m");
+  p.damping = c.get<double>("track.damping");
+  p.freezeHands = c.get<bool>("track.freeze_hands");
+  const std::string problem = p.validate();
+  if (!problem.empty()) throw UsageError("config: " + problem);
+  return p;
+}
+
+namespace {
+double scheduleAt(const std::vector<double>& values, int it) {
+  if (values.empty()) return 0.0;
+  return values[std::min<std::size_t>(static_cast<std::size_t>(std::max(it, 0)), values.size() - 1)];
+}
+}  // namespace
+
+double BodyTrackParams::lambdaBehindAt(int it) const { return scheduleAt(lambdaBehind, it); }
+
+
+std::string BodyTrackParams::validate() const {
+  auto nonNegative = [](double v) { return std::isfinite(v) && v >= 0.0; };
+  auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (icpIterations < 1) return "track.icp_iterations must be >= 1";
+  if (!nonNegative(lambdaData) || !nonNegative(lambdaPrior)) {
+    return "track.lambda_data and track.lambda_prior must be >= 0";
+  }
+  if (lambdaBehind.empty()) return "track.lambda_behind must list at least one value";
+  for (double l : lambdaBehind) {
+    if (!nonNegative(l)) return "track.lambda_behind values must be >= 0";
+  }
+  if (depthToModelStep < 0) return "track.depth_to_model_step must be >= 0";
+  if (!nonNegative(behindSigmaM) || !nonNegative(behindMarginM)) {
+    return "track.behind_sigma_m and track.behind_margin_m must be >= 0";
+  }
+  if (behindSearchPx < 0) return "track.behind_search_px must be >= 0";
+  if (!positive(dataMaxDistanceM)) return "track.data_max_distance_m must be > 0";
+  if (!(dataMinNormalCos >= -1 && dataMinNormalCos <= 1)) {
+    return "track.data_min_normal_cos must lie in [-1, 1]";
+  }
+  if (!positive(robustScaleM)) return "track.robust_scale_m must be > 0";
+  if (!positive(visibilityToleranceM)) return "track.visibility_tolerance_m must be > 0";
+  if (!nonNegative(damping)) return "track.damping must be >= 0";
+  return "";
+}
+
+}  // namespace simulcap

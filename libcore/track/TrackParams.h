@@ -1,0 +1,40 @@
+#pragma once
+/// @file TrackParams.h
+/// @brief The articulated body tracker's parameters (the "track" config section; paper
+/// Sec. 4.1, Eq. 1-2 and the constants of Sec. 5).
+
+#include <string>
+#include <vector>
+
+namespace simulcap {
+
+class Config;
+
+struct BodyTrackParams {
+  int icpIterations = 6;                    ///< Sec. 5: 6 ICP iterations per frame
+  double lambdaData = 1.0;                  ///< Sec. 5
+  /// Sec. 5 gives 0.01 against DoubleFusion's data term; against ours (sums of squared
+  /// metres over ~10k pairs) that prior outweighs the data (configs/default.jsonc).
+  double lambdaPrior = 0.001;
+  /// Sec. 5: lambda_inter = 1.0 for the first 3 iterations and 10.0 for the rest; one value
+  /// per ICP iteration (the last repeats if there are more iterations).
+  std::vector<double> lambdaBehind{1.0, 1.0, 1.0, 10.0, 10.0, 10.0};
+  double behindSigmaM = 0.005;     ///< Eq. 2's sigma: target depth behind the observation
+  double behindMarginM = 0.005;    ///< a vertex in front of the depth by more interpenetrates
+  int behindSearchPx = 2;          ///< u_c: nearest depth point in this window around v_b
+  double dataMaxDistanceM = 0.20;  ///< projective pairs farther apart are dropped
+  double dataMinNormalCos = 0.7;   ///< ... and those whose normals differ by more than 45 deg
+  double robustScaleM = 0.01;      ///< Huber scale of the point-to-plane residual
+  int depthToModelStep = 2;        ///< depth-to-model pairs every this many pixels (0 = none)
+  double visibilityToleranceM = 0.01;  ///< a vertex is visible within this of the z-buffer
+  double damping = 1e-6;           ///< Levenberg: H_ii += damping * H_ii + 1e-12
+  bool freezeHands = true;         ///< the hands are outside the prior: no increment
+
+  static BodyTrackParams fromConfig(const Config& config);
+  /// @brief lambda_behind of ICP iteration @p it (0-based; the last value repeats).
+  double lambdaBehindAt(int it) const;
+  /// @brief Empty when usable, else the problem naming the config key.
+  std::string validate() const;
+};
+
+}  // namespace simulcap
