@@ -10,6 +10,7 @@
 #include <random>
 #include <vector>
 
+#include "BodyAndPrior.h"
 #include "RenderedBody.h"
 #include "body/DefaultBody.h"
 #include "body/Kinematics.h"
@@ -19,22 +20,7 @@
 namespace simulcap {
 namespace {
 
-class BodyTrackerOnRenders : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    model_ = new BodyModel(makeDefaultBody());
-    prior_ = new PosePrior(PosePrior::read(std::filesystem::path(SIMULCAP_SOURCE_DIR) /
-                                           "datasets/body/pose_prior.json"));
-  }
-  static void TearDownTestSuite() {
-    delete model_;
-    delete prior_;
-  }
-  static BodyModel* model_;
-  static PosePrior* prior_;
-};
-BodyModel* BodyTrackerOnRenders::model_ = nullptr;
-PosePrior* BodyTrackerOnRenders::prior_ = nullptr;
+class BodyTrackerOnRenders : public test::BodyAndPriorTest {};
 
 /// @brief A random rotation of at most @p maxDeg degrees.
 Eigen::Matrix3d randomRotation(std::mt19937& rng, double maxDeg) {
@@ -109,13 +95,13 @@ int countBelow(const std::vector<double>& v, double limit) {
 // foot turned backwards behind the heel, where no data term sees it (11.5 mm). Noisy
 // 4.5-7.8 mm.
 TEST_F(BodyTrackerOnRenders, RecoversThePoseOnCleanDepth) {
-  const std::vector<double> e = recover(*model_, *prior_, false);
+  const std::vector<double> e = recover(model(), prior(), false);
   EXPECT_GE(countBelow(e, 5.0), 8);
   EXPECT_EQ(countBelow(e, 15.0), 9);
 }
 
 TEST_F(BodyTrackerOnRenders, RecoversThePoseWithSensorNoise) {
-  const std::vector<double> e = recover(*model_, *prior_, true);
+  const std::vector<double> e = recover(model(), prior(), true);
   EXPECT_EQ(countBelow(e, 10.0), 9);
 }
 

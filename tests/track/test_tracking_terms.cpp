@@ -1,0 +1,177 @@
+// The tracker's terms (TrackingTerms.h): every row against central differences of the
+// skinned body under applyPoseIncrement, the normal equations' step against Ceres on the
+// same problem, and Eq. 2's behind term moving a body behind a plane.
+#include <ceres/ceres.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "BodyAndPrior.h"
+#include "RenderedBody.h"
+#include "body/DefaultBody.h"
+#include "body/Kinematics.h"
+#include "track/BodyTracker.h"
+
+namespace simulcap {
+namespace {
+
+class TrackingTerms : public test::BodyAndPriorTest {};
+
+BodyPose somePose() {
+  BodyPose p;
+  for (int k = 0; k < kJointCount; ++k) {
+    p.rotations[k] = 0.3 * Eigen::Vector3d(std::sin(1.3 * k + 0.2), std::cos(0.7 * k), std::sin(2.1 * k));
+  }
+  p.rotations[0] = Eigen::Vector3d(0.1, 2.5, 0.05);
+  p.translation = Eigen::Vector3d(0.05, 0.02, -0.1);
+  return p;
+}
+
+TEST_F(TrackingTerms, PointRowsMatchCentralDifferencesOfTheSkinnedBody) {
+  const SkinningModel skin = SkinningModel::prepare(model());
+  SkinningWorkspace ws(skin), probe(skin);
+  const BodyPose pose = somePose();
+  skinBody(skin, pose, Eigen::VectorXd(), ws, kSkinPoseJacobian);
+  const Eigen::Vector3d dirs[] = {Eigen::Vector3d(0.3, -0.5, 0.81).normalized(), Eigen::Vector3d::UnitX(),
+                                  Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()};
+  const double h = 1e-6;
+  for (int i : {0, 1234, 4321, skin.vertexCount - 1}) {
+    for (const Eigen::Vector3d& a : dirs) {  // a point-to-plane normal, and the behind axes
+      const PoseVector row = pointRow(skin, ws, i, a);
+      PoseVector numeric;
+      for (int c = 0; c < kPoseDofs; ++c) {
+        double delta[kPoseDofs] = {};
+        BodyPose plus = pose, minus = pose;
+        delta[c] = h;
+        applyPoseIncrement(delta, plus);
+        delta[c] = -h;
+        applyPoseIncrement(delta, minus);
+        skinBody(skin, plus, Eigen::VectorXd(), probe);
+        const double fp = a.dot(probe.vertex(i));
+        skinBody(skin, minus, Eigen::VectorXd(), probe);
+        numeric[c] = (fp - a.dot(probe.vertex(i))) / (2 * h);
+      }
+      EXPECT_LT((row - numeric).norm(), 1e-6 * (1 + row.norm())) << "vertex " << i;
+    }
+  }
+}
+
+TEST_F(TrackingTerms, PriorRowsMatchCentralDifferences) {
+  const BodyPose pose = somePose();
+  const PoseLinearization lin = PoseLinearization::at(pose);
+  int k = -1;
+  prior().energy(prior().select(pose), &k);
+  Eigen::VectorXd r, rp, rm;
+  Eigen::MatrixXd J, unused;
+  posePriorRows(prior(), lin, k, r, J);
+  ASSERT_EQ(J.cols(), kPoseDofs);
+  for (int c = 0; c < kPoseDofs; ++c) {
+    double delta[kPoseDofs] = {};
+    delta[c] = 1e-6;
+    posePriorRows(prior(), PoseLinearization::at(lin.apply(delta)), k, rp, unused);
+    delta[c] = -1e-6;
+    posePriorRows(prior(), PoseLinearization::at(lin.apply(delta)), k, rm, unused);
+    EXPECT_LT(((rp - rm) / 2e-6 - J.col(c)).norm(), 1e-5 * (1 + J.col(c).norm())) << c;
+  }
+  // Outside the prior's joints (the root, the hands, the translation) the rows are zero.
+  for (int c : {0, 1, 2, 66, 67, 68, 69, 70, 71, 72, 73, 74}) EXPECT_EQ(J.col(c).norm(), 0.0) << c;
+}
+
+/// r = e + row . x over every block (the 24 joint increments and t).
+class LinearRow : public ceres::CostFunction {
+ public:
+  LinearRow(const PoseVector& row, double e, double w) : row_(std::sqrt(w) * row), e_(std::sqrt(w) * e) {
+    set_num_residuals(1);
+    for (int b = 0; b < 25; ++b) mutable_parameter_block_sizes()->push_back(3);
+  }
+  bool Evaluate(double const* const* x, double* r, double** J) const override {
+    r[0] = e_;
+    for (int b = 0; b < 25; ++b)
+      for (int c = 0; c < 3; ++c) r[0] += row_[3 * b + c] * x[b][c];
+    if (J)
+      for (int b = 0; b < 25; ++b)
+        if (J[b])
+          for (int c = 0; c < 3; ++c) J[b][c] = row_[3 * b + c];
+    return true;
+  }
+
+ private:
+  PoseVector row_;
+  double e_;
+};
+
+TEST_F(TrackingTerms, NormalEquationsGiveCeressStepOnTheSameProblem) {
+  const SkinningModel skin = SkinningModel::prepare(model());
+  SkinningWorkspace ws(skin);
+  const BodyPose pose = somePose();
+  skinBody(skin, pose, Eigen::VectorXd(), ws, kSkinPoseJacobian);
+  PoseNormalEquations ne;
+  std::array<Eigen::Vector3d, 25> blocks;
+  for (auto& b : blocks) b.setZero();
+  ceres::Problem problem;
+  std::vector<double*> params;
+  for (auto& b : blocks) params.push_back(b.data());
+  for (int i = 0; i < skin.vertexCount; i += 7) {  // data-like rows along varied normals
+    const Eigen::Vector3d a = Eigen::Vector3d(std::sin(i), std::cos(1.3 * i), 0.5).normalized();
+    const double e = 0.01 * std::sin(0.37 * i), w = 1.0 + (i % 3);
+    ne.addPointRow(skin, ws, i, a, e, w);
+    problem.AddResidualBlock(new LinearRow(pointRow(skin, ws, i, a), e, w), nullptr, params);
+  }
+  for (int i = 3; i < skin.vertexCount; i += 97) {  // behind-like vector rows
+    const Eigen::Vector3d e(0.004, -0.002, 0.006);
+    ne.addPointVector(skin, ws, i, e, 10.0);
+    for (int c = 0; c < 3; ++c) {
+      problem.AddResidualBlock(new LinearRow(pointRow(skin, ws, i, Eigen::Vector3d::Unit(c)), e[c], 10.0),
+                               nullptr, params);
+    }
+  }
+  const std::vector<int> frozen = {22, 23};
+  for (int k : frozen) problem.SetParameterBlockConstant(blocks[k].data());
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.function_tolerance = 1e-16;
+  options.gradient_tolerance = 1e-16;
+  options.parameter_tolerance = 1e-16;
+  options.max_num_iterations = 10;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.BriefReport();
+  const PoseVector x = ne.solve(0.0, frozen);
+  PoseVector xc;
+  for (int b = 0; b < 25; ++b) xc.segment<3>(3 * b) = blocks[b];
+  EXPECT_LT((x - xc).norm(), 1e-6 * (1 + xc.norm())) << "ours " << x.norm() << " ceres " << xc.norm();
+  EXPECT_EQ(x.segment<6>(66).norm(), 0.0);  // the frozen hands
+}
+
+TEST_F(TrackingTerms, BehindTermMovesTheBodyBehindAPlane) {
+  // Depth: a wall 2.4 m from the camera, i.e. the plane z = 0.1 of the world, through which
+  // the front of a body standing at the origin pokes; Eq. 2 alone (data and prior off)
+  // pulls it behind.
+  const Eigen::Matrix4d T = test::frontCamera(2.5, 1.0);
+  const cv::Mat depth(480, 640, CV_32FC1, cv::Scalar(2.4f));
+  const DepthObservation obs = makeDepthObservation(depth, cv::Mat(), test::kinectCamera(), T, DepthParams{});
+  BodyTrackParams p;
+  p.lambdaData = 0.0;
+  p.lambdaPrior = 0.0;
+  p.behindSigmaM = 0.01;
+  BodyTracker tracker(model(), Eigen::VectorXd(), nullptr, p, test::kinectCamera());
+  const BodyPose start = aPose(45.0);
+  const BodyTrackEnergies before = tracker.evaluate(obs, start);
+  EXPECT_GT(before.behindPairs, 100);
+  // Every pair's target lies sigma behind the wall (world z = 0.1 - sigma).
+  PairGates g;
+  g.behindSigmaM = 0.01;
+  const std::vector<BehindPair> pairs = findBehindPairs(obs, tracker.workspace().vertices, g);
+  EXPECT_EQ(static_cast<int>(pairs.size()), before.behindPairs);
+  for (const BehindPair& b : pairs) EXPECT_NEAR(b.target.z(), 0.1 - 0.01, 1e-4);
+  const BodyTrackResult r = tracker.track(obs, start);
+  EXPECT_EQ(r.energies.behindPairs, 0) << "still in front of the wall";
+  int front = 0;
+  for (int i = 0; i < tracker.skinning().vertexCount; ++i) front += tracker.workspace().vertex(i).z() > 0.1 + g.behindMarginM;
+  EXPECT_EQ(front, 0);
+  EXPECT_LT(r.pose.translation.z(), -0.05);  // moved back, away from the camera
+}
+
+}  // namespace
+}  // namespace simulcap
