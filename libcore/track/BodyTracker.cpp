@@ -1,5 +1,6 @@
 #include "track/BodyTracker.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace simulcap {
@@ -144,7 +145,10 @@ BodyTrackResult BodyTracker::fit(const DepthObservation& obs, const BodyPose& st
     notRoot.push_back(k);
     if (k != 1 && k != 2 && k != 3 && k != 6 && k != 9) notTorso.push_back(k);  // hips, spine
   }
+  const BodyTrackParams keep = params_;
+  params_.dataMaxDistanceM = std::max(keep.dataMaxDistanceM, keep.coarseMaxDistanceM);
   BodyPose pose = iterate(obs, start, frozenJoints(params_, notRoot));
+  params_ = keep;
   pose = iterate(obs, pose, frozenJoints(params_, notTorso));
   for (int r = 0; r < rounds; ++r) pose = iterate(obs, pose, frozenJoints(params_));
   BodyTrackResult result;

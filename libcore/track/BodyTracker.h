@@ -53,8 +53,8 @@ class BodyTracker {
   /// @brief Tracks one frame from @p start (icpIterations iterations, every joint).
   BodyTrackResult track(const DepthObservation& obs, const BodyPose& start);
   /// @brief Fits from a start far off (initialisation, recovery after a loss), coarse to
-  /// fine: icpIterations with the root alone, then with the torso (pelvis, hips, spine),
-  /// then @p rounds times track(). A limb started 20 degrees off overlaps the torso in the
+  /// fine: icpIterations with the root alone under the wider gate coarseMaxDistanceM, then
+  /// with the torso (pelvis, hips, spine), then @p rounds times track(). A limb started 20 degrees off overlaps the torso in the
   /// image and pulls it into a twist unless the torso is placed first (measured: 3 of 9
   /// perturbed starts stuck at 20-40 mm without the first two stages, none of those with).
   BodyTrackResult fit(const DepthObservation& obs, const BodyPose& start, int rounds = 2);

@@ -19,6 +19,7 @@ BodyTrackParams BodyTrackParams::fromConfig(const Config& c) {
   p.behindMarginM = c.get<double>("track.behind_margin_m");
   p.behindSearchPx = c.get<int>("track.behind_search_px");
   p.dataMaxDistanceM = c.get<double>("track.data_max_distance_m");
+  p.coarseMaxDistanceM = c.get<double>("track.coarse_max_distance_m");
   p.dataMinNormalCos = c.get<double>("track.data_min_normal_cos");
   p.robustScaleM = c.get<double>("track.robust_scale_m");
   p.visibilityToleranceM = c.get<double>("track.visibility_tolerance_m");
@@ -56,6 +57,7 @@ std::string BodyTrackParams::validate() const {
   }
   if (behindSearchPx < 0) return "track.behind_search_px must be >= 0";
   if (!positive(dataMaxDistanceM)) return "track.data_max_distance_m must be > 0";
+  if (!positive(coarseMaxDistanceM)) return "track.coarse_max_distance_m must be > 0";
   if (!(dataMinNormalCos >= -1 && dataMinNormalCos <= 1)) {
     return "track.data_min_normal_cos must lie in [-1, 1]";
   }

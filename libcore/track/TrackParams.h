@@ -23,6 +23,7 @@ struct BodyTrackParams {
   double behindMarginM = 0.005;    ///< a vertex in front of the depth by more interpenetrates
   int behindSearchPx = 2;          ///< u_c: nearest depth point in this window around v_b
   double dataMaxDistanceM = 0.20;  ///< projective pairs farther apart are dropped
+  double coarseMaxDistanceM = 0.5; ///< the data gate of fit()'s root stage (a wider search)
   double dataMinNormalCos = 0.7;   ///< ... and those whose normals differ by more than 45 deg
   double robustScaleM = 0.01;      ///< Huber scale of the point-to-plane residual
   int depthToModelStep = 2;        ///< depth-to-model pairs every this many pixels (0 = none)

@@ -27,7 +27,8 @@ void BM_TrackFrame(benchmark::State& state) {
   const BodyPose truth = aPose(45.0);
   const cv::Mat depth = test::renderBodyDepth(model, truth, Eigen::VectorXd(), T, true, 3);
   const DepthObservation obs = makeDepthObservation(depth, cv::Mat(), test::kinectCamera(), T, DepthParams{});
-  BodyTracker tracker(model, Eigen::VectorXd(), &prior, BodyTrackParams{}, test::kinectCamera());
+  BodyTrackParams params;
+  BodyTracker tracker(model, Eigen::VectorXd(), &prior, params, test::kinectCamera());
   BodyPose start = truth;
   for (int k = 0; k < 22; ++k) start.rotations[k] += Eigen::Vector3d(0.05, -0.04, 0.06);
   for (auto _ : state) benchmark::DoNotOptimize(tracker.track(obs, start).energies.data);

@@ -66,7 +66,8 @@ BodyPose testPose(int variant) {
 std::vector<double> recover(const BodyModel& model, const PosePrior& prior, bool noisy) {
   const Eigen::Matrix4d T = test::frontCamera();
   const JointPositions rest = bodyRestJoints(model);
-  BodyTracker tracker(model, Eigen::VectorXd(), &prior, BodyTrackParams{}, test::kinectCamera());
+  BodyTrackParams params;
+  BodyTracker tracker(model, Eigen::VectorXd(), &prior, params, test::kinectCamera());
   std::vector<double> errors;
   for (int variant = 0; variant < 3; ++variant) {
     const BodyPose truth = testPose(variant);
