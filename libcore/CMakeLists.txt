@@ -91,7 +91,7 @@ simulcap_module(simulcap_garment SOURCES ${GARMENT_SRC}
 simulcap_glob(TRACK_SRC track)
 simulcap_module(simulcap_track SOURCES ${TRACK_SRC}
   PUBLIC_DEPS simulcap_base simulcap_camera simulcap_body simulcap_render Eigen3::Eigen opencv_core
-  PRIVATE_DEPS TBB::tbb)
+  PRIVATE_DEPS simulcap_image opencv_imgproc TBB::tbb)
 
 # eval: the metric kernels every report shares (point-to-mesh, chamfer, visibility split,
 # MPJPE / PA-MPJPE, per-label IoU).

@@ -2,6 +2,7 @@
 # what is stale (an artifact is its folder's stage.json, written last by every stage).
 #
 #   make -f pipelines/simulcap.mk SEQ=sequences/testscene RUN=runs/testscene
+#   make -f pipelines/simulcap.mk SEQ=sequences/synth-default all capture
 #   make -f pipelines/simulcap.mk SEQ=... RUN=... CONFIG="configs/ablation/x.jsonc" SET="a.b=1"
 #
 # Variables
@@ -16,8 +17,8 @@
 #   make -f pipelines/simulcap.mk ... INSPECT=/path/to/my-inspect
 # A replacement must accept the same arguments and write the same artifact.
 #
-# Stages so far: inspect (validation report + contact sheet) and, for synthetic sequences,
-# a preview of the ground-truth canonical avatar. Each later stage adds a rule
+# Stages so far: inspect (validation report + contact sheet), for synthetic sequences a
+# preview of the ground-truth canonical avatar, and track-body (first form). Each later stage adds a rule
 # of the same shape: RUN/<stage>/stage.json depends on the previous artifacts, the stage's
 # executable and RUN/.flags.
 
@@ -34,6 +35,11 @@ SEED    ?= 0
 
 INSPECT ?= $(BIN)/simulcap-inspect
 PREVIEW ?= $(BIN)/simulcap-preview
+# track-body: the articulated body through the sequence (a swap takes the same arguments,
+# e.g. the ground-truth oracle once it exists); TRACK_BODY_ARGS adds options
+# (--body FILE.body, --frames performance).
+TRACK_BODY ?= $(BIN)/simulcap-track-body
+TRACK_BODY_ARGS ?=
 
 COMMON := $(foreach c,$(CONFIG),--config $(c)) $(foreach s,$(SET),--set $(s)) \
           --threads $(THREADS) --seed $(SEED)
@@ -42,12 +48,16 @@ COMMON := $(foreach c,$(CONFIG),--config $(c)) $(foreach s,$(SET),--set $(s)) \
 SEQ_FILES := $(SEQ)/camera.json $(wildcard $(SEQ)/sequence.json $(SEQ)/timestamps.txt \
              $(SEQ)/depth/*.png $(SEQ)/color/*.png)
 
-.PHONY: all inspect canonical clean
+.PHONY: all inspect canonical capture track-body clean
 .DELETE_ON_ERROR:
 
 # canonical: a picture of the ground-truth canonical avatar (synthetic sequences only).
 CANONICAL := $(wildcard $(SEQ)/gt/canonical/dressed.ply)
 all: inspect $(if $(CANONICAL),canonical)
+
+# capture: the capture stages, for a sequence of a person (a turn-around, then a
+# performance); `all` stays the checks and previews any sequence has.
+capture: track-body
 
 # RUN/.flags changes only when the command-line flags change, so a different --set or
 # --seed re-runs the stages, while an unchanged one does not.
@@ -72,6 +82,11 @@ canonical: $(RUN)/canonical/dressed.png
 $(RUN)/canonical/dressed.png: $(CANONICAL) $(RUN)/.flags
 	mkdir -p $(RUN)/canonical
 	$(PREVIEW) $(CANONICAL) --png $@ --views 4 $(COMMON)
+
+track-body: $(RUN)/track-body/stage.json
+
+$(RUN)/track-body/stage.json: $(SEQ_FILES) $(CONFIG) $(RUN)/.flags $(firstword $(TRACK_BODY))
+	$(TRACK_BODY) $(SEQ) --output $(RUN)/track-body $(TRACK_BODY_ARGS) $(COMMON)
 
 clean:
 	rm -rf $(RUN)

@@ -23,7 +23,7 @@ if [ ! -f "$SEQ/stage.json" ]; then
   "$BIN/simulcap-synth" --preset default --output "$SEQ" --seed 1
 fi
 
-make --no-print-directory -f pipelines/simulcap.mk SEQ="$SEQ" RUN="$RUN" BIN="$BIN"
+make --no-print-directory -f pipelines/simulcap.mk SEQ="$SEQ" RUN="$RUN" BIN="$BIN" all capture
 
 cat <<TXT
 
@@ -33,4 +33,5 @@ demo: done.
   contact sheet      $RUN/inspect/sheet.png
   generator's sheet  $SEQ/preview.png
   canonical avatar   $RUN/canonical/dressed.png (ground truth, first turn-around frame)
+  body tracking      $RUN/track-body/ (poses.json, joints.json, frames.csv, preview_*.png)
 TXT

@@ -1,5 +1,7 @@
 #include "body/PosePrior.h"
 
+#include "config/Config.h"
+
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
@@ -319,6 +321,10 @@ std::vector<PosePriorFold> leaveOneClipOut(const std::vector<PoseSequence>& clip
     folds.push_back(fold);
   }
   return folds;
+}
+
+std::filesystem::path defaultPosePriorFile() {
+  return Config::defaultDirectory().parent_path() / "datasets" / "body" / "pose_prior.json";
 }
 
 }  // namespace simulcap

@@ -82,6 +82,10 @@ class PosePrior {
   double minNegLogC_ = 0;
 };
 
+/// @brief The shipped prior (datasets/body/pose_prior.json), found beside the project's
+/// config folder (Config::defaultDirectory()/..: the source tree, or share/simulcap).
+std::filesystem::path defaultPosePriorFile();
+
 /// @brief The prior joints' rotations of every @p stride-th frame of each clip, one column
 /// per frame (the input of PosePrior::fit).
 Eigen::MatrixXd posePriorSamples(const std::vector<PoseSequence>& clips,

@@ -1,5 +1,8 @@
 #include "camera/DepthImage.h"
 
+#include "base/Error.h"
+#include "config/Config.h"
+
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
@@ -40,6 +43,24 @@ cv::Mat depthFromMetres(const cv::Mat& metres, double depth_scale) {
     }
   }
   return out;
+}
+
+DepthParams DepthParams::fromConfig(const Config& c) {
+  DepthParams p;
+  p.min_m = c.get<float>("depth.min_m");
+  p.max_m = c.get<float>("depth.max_m");
+  p.bilateral_radius_px = c.get<int>("depth.bilateral_radius_px");
+  p.bilateral_sigma_px = c.get<float>("depth.bilateral_sigma_px");
+  p.bilateral_sigma_m = c.get<float>("depth.bilateral_sigma_m");
+  p.normal_max_depth_jump_m = c.get<float>("depth.normal_max_depth_jump_m");
+  if (!(p.min_m >= 0) || !(p.max_m > p.min_m)) {
+    throw UsageError("config: depth.min_m and depth.max_m must satisfy 0 <= min_m < max_m");
+  }
+  if (p.bilateral_radius_px < 0 || !(p.bilateral_sigma_px > 0) || !(p.bilateral_sigma_m > 0)) {
+    throw UsageError("config: depth.bilateral_radius_px must be >= 0 and the sigmas > 0");
+  }
+  if (!(p.normal_max_depth_jump_m > 0)) throw UsageError("config: depth.normal_max_depth_jump_m must be > 0");
+  return p;
 }
 
 }  // namespace simulcap

@@ -19,6 +19,9 @@ struct DepthParams {
   float bilateral_sigma_px = 2.0f;        ///< spatial sigma in pixels
   float bilateral_sigma_m = 0.02f;        ///< range sigma in metres
   float normal_max_depth_jump_m = 0.05f;  ///< no normal across a larger depth step
+
+  /// @brief The "depth" section of @p config; UsageError naming the key on a bad value.
+  static DepthParams fromConfig(const class Config& config);
 };
 
 /// @brief Raw 16-bit depth to float metres: z = raw / depth_scale, set to 0 where raw is 0

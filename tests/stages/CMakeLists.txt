@@ -32,3 +32,7 @@ add_dependencies(test_synth_tiny simulcap-synth simulcap-inspect)
 simulcap_test(test_synth_short SOURCES test_synth_short.cpp FIXTURE synth-short
               DEPS simulcap_io simulcap_body)
 add_dependencies(test_synth_short simulcap-synth)
+
+simulcap_test(test_track_body_cli SOURCES test_track_body_cli.cpp FIXTURE synth-tiny
+              DEPS simulcap_io simulcap_body simulcap_scene)
+add_dependencies(test_track_body_cli simulcap-track-body simulcap-synth)

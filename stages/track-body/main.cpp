@@ -1,0 +1,191 @@
+// simulcap-track-body: the articulated body tracked through an RGBD sequence (paper
+// Sec. 4.1, Eq. 1-2), first form: the body surface alone as the data surface.
+
+#include <chrono>
+#include <cstdio>
+#include <sstream>
+
+#include "base/Error.h"
+#include "base/Files.h"
+#include "base/Log.h"
+#include "body/BodyMesh.h"
+#include "body/BodyModelIO.h"
+#include "body/DefaultBody.h"
+#include "body/Kinematics.h"
+#include "io/JointTrack.h"
+#include "io/PngIO.h"
+#include "io/RgbdSequence.h"
+#include "scene/FloorDetection.h"
+#include "scene/PersonMask.h"
+#include "stage/Stage.h"
+#include "track/TrackPreview.h"
+#include "track/TrackingLoop.h"
+
+using namespace simulcap;
+
+namespace {
+
+/// @brief The frames of --frames: turnaround, performance or all.
+FrameRange selectFrames(const RgbdSequence& seq, const std::string& which) {
+  if (which == "all") return {0, seq.frameCount()};
+  const std::optional<FrameRange>& r = which == "turnaround" ? seq.turnaround() : seq.performance();
+  if (which != "turnaround" && which != "performance") {
+    throw UsageError("--frames must be turnaround, performance or all, got \"" + which + "\"");
+  }
+  if (!r || r->size() <= 0) {
+    throw InputError(seq.dir() / "sequence.json", "names no " + which + " frames");
+  }
+  return *r;
+}
+
+/// @brief The centroid of the person's depth points (main camera).
+Eigen::Vector3d personCentroid(const cv::Mat& depth, const cv::Mat& mask, const PinholeCamera& k) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (int v = 0; v < depth.rows; ++v)
+    for (int u = 0; u < depth.cols; ++u) {
+      const float z = depth.at<float>(v, u);
+      if (mask.at<std::uint8_t>(v, u) && z > 0) sum += k.backProject(float(u), float(v), z).cast<double>(), ++n;
+    }
+  return sum / std::max(n, 1);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CommandSpec spec;
+  spec.name = "track-body";
+  spec.summary = "track the articulated body through an RGBD sequence";
+  spec.description =
+      "Per frame: the person mask (depth range, floor removed, largest depth component), "
+      "the depth observation, and 6 ICP iterations of l_data E_data + l_behind E_behind + "
+      "l_pri E_pri from a constant-velocity prediction, with an online failure check and a "
+      "coarse-to-fine recovery (libcore/track/README.md). The first frame is fitted coarse "
+      "to fine from the A-pose standing on the floor under the person, facing the camera. "
+      "Writes poses.json (world frame, first_frame), body.body (the body used), joints.json "
+      "(main camera, the format of gt/joints.json), floor.json, frames.csv (per frame: each "
+      "term, pairs, failures, milliseconds) and preview PNGs of the body over the depth.";
+  spec.positional("SEQ", "the RGBD sequence folder");
+  spec.option("body", "FILE.body", "body model (default: the generated default body)");
+  spec.option("floor", "FILE.json", "floor.json of the run (default: found on the first frame)");
+  spec.option("prior", "FILE.json", "pose prior (default: the shipped datasets/body/pose_prior.json)");
+  spec.option("frames", "WHICH", "turnaround, performance or all", "all");
+
+  return runStage(argc, argv, spec, [](StageContext& ctx) {
+    const Arguments& a = ctx.args();
+    const fs::path seqDir = a.positional(0);
+    const RgbdSequence seq = RgbdSequence::open(seqDir);
+    const FrameRange range = selectFrames(seq, a.value("frames"));
+    const PinholeCamera& camera = seq.camera().intrinsics;
+    const fs::path priorFile = a.given("prior") ? fs::path(a.value("prior")) : defaultPosePriorFile();
+    std::vector<std::pair<std::string, fs::path>> inputs = {{"sequence", seqDir}, {"prior", priorFile}};
+    for (const char* k : {"body", "floor"}) {
+      if (a.given(k)) inputs.emplace_back(k, a.value(k));
+    }
+    const BodyModel model = a.given("body") ? readBodyModel(a.value("body")) : makeDefaultBody();
+    const PosePrior prior = PosePrior::read(priorFile);
+    const Config& config = ctx.config();
+    const DepthParams depthParams = DepthParams::fromConfig(config);
+    const PersonMaskParams maskParams = PersonMaskParams::fromConfig(config);
+    const BodyTrackParams trackParams = BodyTrackParams::fromConfig(config);
+    const TrackFailureParams failureParams = TrackFailureParams::fromConfig(config);
+
+    // The floor and the world frame: given, or found on the first frame under the person.
+    WorldFrame world;
+    const cv::Mat firstDepth = seq.readDepthMetres(range.first);
+    if (a.given("floor")) {
+      world = readWorldFrame(a.value("floor"));
+    } else {
+      FloorFit fit;
+      try {
+        fit = detectFloor(firstDepth, camera, FloorParams::fromConfig(config));
+      } catch (const std::runtime_error& e) {
+        throw InputError(seq.main().depthPath(range.first), e.what());
+      }
+      PersonMask person;
+      try {
+        person = personMask(firstDepth, camera, fit.plane, maskParams);
+      } catch (const std::runtime_error& e) {
+        throw InputError(seq.main().depthPath(range.first), e.what());
+      }
+      world = worldFrameFromFloor(fit.plane, personCentroid(firstDepth, person.mask, camera));
+      world.inliers = fit.inliers;
+      world.rmsM = fit.rmsM;
+      world.sourceFrame = range.first;
+    }
+
+    StageOutput& out = ctx.openOutput(inputs);
+    BodyTracker tracker(model, Eigen::VectorXd(), &prior, trackParams, camera);
+    BodyTrackingLoop loop(tracker, failureParams);
+    PoseSequence poses;
+    poses.fps = seq.camera().fps > 0 ? seq.camera().fps : 30.0;
+    poses.firstFrame = range.first;
+    poses.source = seqDir.string();
+    poses.restJoints = bodyRestJoints(model);
+    JointTrack joints;
+    joints.names.assign(kJointNames.begin(), kJointNames.end());
+    joints.firstFrame = range.first;
+    std::ostringstream csv;
+    csv << "frame,e_data_m2,e_behind_m2,e_prior,data_pairs,behind_pairs,visible_vertices,"
+           "data_rms_m,iterations,failed,recovered,ms\n";
+    const std::vector<int> previewFrames = [&] {
+      std::vector<int> f;
+      for (int i : evenlySpacedFrames(range.size(), 4)) f.push_back(range.first + i);
+      return f;
+    }();
+    {
+      auto step = ctx.step("track");
+      Progress progress("track-body", range.size());
+      for (int f = range.first; f < range.end; ++f) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const cv::Mat depth = f == range.first ? firstDepth : seq.readDepthMetres(f);
+        PersonMask person;
+        try {
+          person = personMask(depth, camera, world.floor, maskParams);
+        } catch (const std::runtime_error& e) {
+          throw InputError(seq.main().depthPath(f), e.what());
+        }
+        const DepthObservation obs =
+            makeDepthObservation(depth, person.mask, camera, world.worldToMain, depthParams);
+        FrameTrackRecord rec;
+        if (f == range.first) {  // the A-pose on the floor under the person, facing the camera
+          const BodyTrackResult r = tracker.fit(obs, aPose(45.0), failureParams.recoveryRounds + 2);
+          loop.reset(r.pose);
+          rec.energies = r.energies;
+          rec.iterations = r.iterations;
+        } else {
+          rec = loop.step(f, obs);
+        }
+        const double ms =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        poses.frames.push_back(loop.pose());
+        std::array<Eigen::Vector3d, 24> main;
+        const JointPositions w = posedJoints(*poses.restJoints, loop.pose());
+        for (int k = 0; k < kJointCount; ++k) {
+          main[k] = world.worldToMain.topLeftCorner<3, 3>() * w[k] + world.worldToMain.topRightCorner<3, 1>();
+        }
+        joints.frames.push_back(main);
+        char row[256];
+        std::snprintf(row, sizeof row, "%d,%.6e,%.6e,%.3f,%d,%d,%d,%.6f,%d,%d,%d,%.1f\n", f,
+                      rec.energies.data, rec.energies.behind, rec.energies.prior,
+                      rec.energies.dataPairs, rec.energies.behindPairs,
+                      rec.energies.visibleVertices, rec.dataRms(), rec.iterations, rec.failed ? 1 : 0,
+                      rec.recovered ? 1 : 0, ms);
+        csv << row;
+        if (std::find(previewFrames.begin(), previewFrames.end(), f) != previewFrames.end()) {
+          const cv::Mat png = trackPreview(depth, camera, world.worldToMain,
+                                           posedBodyMesh(model, loop.pose(), Eigen::VectorXd()));
+          out.write("preview_" + frameFileName(f, ".png"), [&](const fs::path& t) { writePng(t, png); });
+        }
+        progress.tick();
+      }
+    }
+    logInfo("track-body: " + std::to_string(loop.failures()) + " failures, " +
+            std::to_string(loop.recoveries()) + " recovered");
+    out.write("poses.json", [&](const fs::path& t) { writePoseSequence(t, poses); });
+    out.writeText("joints.json", jointTrackText(joints));
+    out.write("body.body", [&](const fs::path& t) { writeBodyModel(t, model); });
+    out.write("floor.json", [&](const fs::path& t) { writeWorldFrame(t, world); });
+    out.writeText("frames.csv", csv.str());
+  });
+}

@@ -1,0 +1,83 @@
+// simulcap-track-body end to end on the shared tiny sequence's turn-around: the artifact's
+// files and formats, the first frames against gt/joints.json (a test may read gt/; the
+// stage never does), and bad input (exit 2 naming the file, nothing written).
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "CliTest.h"
+#include "base/Files.h"
+#include "SynthFixture.h"
+#include "body/BodyModelIO.h"
+#include "io/JointTrack.h"
+#include "io/RgbdSequence.h"
+#include "scene/WorldFrame.h"
+
+namespace simulcap::test {
+namespace {
+
+class TrackBodyCli : public test::CliTest {
+ protected:
+  void SetUp() override {
+    test::CliTest::SetUp();
+    std::string error;
+    seq_ = test::synthFixture(test::kSynthTiny, &error);
+    ASSERT_FALSE(seq_.empty()) << error;
+  }
+  fs::path seq_;
+};
+
+TEST_F(TrackBodyCli, WritesPosesJointsFloorFramesAndPreviews) {
+  const RunResult r = run("track-body", {seq_.string(), "--body", (seq_ / "gt/body/model.body").string(),
+                                         "--frames", "turnaround", "--output", (tmp_ / "tb").string(),
+                                         "--quiet"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const RgbdSequence seq = RgbdSequence::open(seq_);
+  const FrameRange range = *seq.turnaround();
+  std::set<std::string> expected = {"body.body", "floor.json", "frames.csv", "joints.json",
+                                    "poses.json", "stage.json"};
+  for (int i : evenlySpacedFrames(range.size(), 4)) expected.insert("preview_" + frameFileName(range.first + i, ".png"));
+  EXPECT_EQ(listing(tmp_ / "tb"), expected);
+
+  const PoseSequence poses = readPoseSequence(tmp_ / "tb/poses.json");
+  EXPECT_EQ(poses.firstFrame, range.first);
+  EXPECT_EQ(static_cast<int>(poses.frames.size()), range.size());
+  const BodyModel body = readBodyModel(tmp_ / "tb/body.body");
+  EXPECT_NO_THROW(requirePosesMatchBody(poses, bodyRestJoints(body), tmp_ / "tb/poses.json", "body.body"));
+  const JointTrack joints = readJointTrack(tmp_ / "tb/joints.json", seq.frameCount());
+  ASSERT_EQ(static_cast<int>(joints.frames.size()), range.size());
+  EXPECT_NO_THROW(readWorldFrame(tmp_ / "tb/floor.json"));
+  std::ifstream csv(tmp_ / "tb/frames.csv");
+  int lines = 0;
+  for (std::string line; std::getline(csv, line);) ++lines;
+  EXPECT_EQ(lines, range.size() + 1);
+  // The first frames, before the turn reaches the side view, against the ground truth
+  // (the ground-truth body, so only the clothes separate data and body: measured 20-26 mm).
+  for (int i = 0; i < 5; ++i) {
+    double sum = 0;
+    for (int k = 0; k < 24; ++k) sum += (joints.frames[i][k] - seq.gtJoints()[range.first + i][k]).norm();
+    EXPECT_LT(sum / 24, 0.04) << "frame " << range.first + i;
+  }
+}
+
+TEST_F(TrackBodyCli, BadInputExitsTwoNamingTheFileAndWritesNothing) {
+  EXPECT_BAD_INPUT(run("track-body", {seq_.string(), "--body", (tmp_ / "missing.body").string(),
+                                      "--output", (tmp_ / "a").string()}),
+                   "missing.body", "");
+  std::ofstream(tmp_ / "floor.json") << "{\"format\": \"simulcap-floor\", \"version\": 1}";
+  EXPECT_BAD_INPUT(run("track-body", {seq_.string(), "--floor", (tmp_ / "floor.json").string(),
+                                      "--output", (tmp_ / "b").string()}),
+                   "floor.json", "normal");
+  EXPECT_EQ(run("track-body", {seq_.string(), "--frames", "middle", "--output", (tmp_ / "c").string()}).code, 2);
+  // No floor, no person: the thresholds set beyond what the frame holds.
+  EXPECT_BAD_INPUT(run("track-body", {seq_.string(), "--set", "floor.min_inliers=100000000",
+                                      "--output", (tmp_ / "d").string()}),
+                   "000000.png", "no floor");
+  EXPECT_BAD_INPUT(run("track-body", {seq_.string(), "--set", "person.min_pixels=100000000",
+                                      "--output", (tmp_ / "e").string()}),
+                   "000000.png", "no person");
+  EXPECT_EQ(listing(tmp_), (std::set<std::string>{"floor.json"}));
+}
+
+}  // namespace
+}  // namespace simulcap::test
