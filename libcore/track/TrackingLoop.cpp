@@ -76,14 +76,13 @@ FrameTrackRecord BodyTrackingLoop::step(int frame, const DepthObservation& obs) 
     ++failures_;
     BodyTrackResult again = tracker_.fit(obs, lastGood_, params_.recoveryRounds);
     rec.iterations += again.iterations;
-    const BodyTrackParams& tp = tracker_.params();
-    const int last = tp.icpIterations - 1;
     if (!looksFailed(again.energies)) {
       rec.recovered = true;
       ++recoveries_;
       r = again;
-    } else if (again.energies.total(tp, last) < r.energies.total(tp, last)) {
-      r = again;
+    } else {  // lost: hold the last good pose rather than follow a wrong fit away
+      r.pose = lastGood_;
+      r.energies = tracker_.evaluate(obs, lastGood_);
     }
   }
   rec.energies = r.energies;

@@ -9,8 +9,10 @@
 /// of the last good frames' (the sensor's noise sets the level, so an absolute threshold
 /// would not carry across distances), or more than `failure_behind_share` of the visible
 /// vertices in front of the depth, or the prior's energy above `failure_prior`. A recovery
-/// is kept when it passes the same check; a frame whose recovery fails too keeps the lower
-/// of the two energies and counts as lost. After a failure the next prediction has no
+/// is kept when it passes the same check; a frame whose recovery fails too is lost and holds
+/// the last good pose (following the lower-energy wrong fit frame after frame wandered off
+/// the person: on `short` seed 5 it ended 2 m away with no data pair left), from which the
+/// next frame recovers again. After a failure the next prediction has no
 /// velocity (the jump is not extrapolated).
 
 #include <cmath>
