@@ -40,6 +40,8 @@ PREVIEW ?= $(BIN)/simulcap-preview
 # (--body FILE.body, --frames performance).
 TRACK_BODY ?= $(BIN)/simulcap-track-body
 TRACK_BODY_ARGS ?=
+#   e.g. TRACK_BODY="$(BIN)/simulcap-oracle track-body": the true poses (ablation)
+EVAL ?= $(BIN)/simulcap-eval
 
 COMMON := $(foreach c,$(CONFIG),--config $(c)) $(foreach s,$(SET),--set $(s)) \
           --threads $(THREADS) --seed $(SEED)
@@ -48,7 +50,7 @@ COMMON := $(foreach c,$(CONFIG),--config $(c)) $(foreach s,$(SET),--set $(s)) \
 SEQ_FILES := $(SEQ)/camera.json $(wildcard $(SEQ)/sequence.json $(SEQ)/timestamps.txt \
              $(SEQ)/depth/*.png $(SEQ)/color/*.png)
 
-.PHONY: all inspect canonical capture track-body clean
+.PHONY: all inspect canonical capture track-body evaluate clean
 .DELETE_ON_ERROR:
 
 # canonical: a picture of the ground-truth canonical avatar (synthetic sequences only).
@@ -58,6 +60,13 @@ all: inspect $(if $(CANONICAL),canonical)
 # capture: the capture stages, for a sequence of a person (a turn-around, then a
 # performance); `all` stays the checks and previews any sequence has.
 capture: track-body
+
+# evaluate: every capture artifact against the ground truth (synthetic sequences), into
+# RUN/eval/<stage>/report.json.
+evaluate: $(RUN)/eval/track-body/stage.json
+
+$(RUN)/eval/track-body/stage.json: $(RUN)/track-body/stage.json $(firstword $(EVAL))
+	$(EVAL) track-body $(RUN) $(SEQ) --output $(RUN)/eval/track-body $(COMMON)
 
 # RUN/.flags changes only when the command-line flags change, so a different --set or
 # --seed re-runs the stages, while an unchanged one does not.

@@ -23,7 +23,8 @@ if [ ! -f "$SEQ/stage.json" ]; then
   "$BIN/simulcap-synth" --preset default --output "$SEQ" --seed 1
 fi
 
-make --no-print-directory -f pipelines/simulcap.mk SEQ="$SEQ" RUN="$RUN" BIN="$BIN" all capture
+make --no-print-directory -f pipelines/simulcap.mk SEQ="$SEQ" RUN="$RUN" BIN="$BIN" all capture \
+  $([ -f "$SEQ/gt/joints.json" ] && echo evaluate)
 
 cat <<TXT
 
@@ -34,4 +35,5 @@ demo: done.
   generator's sheet  $SEQ/preview.png
   canonical avatar   $RUN/canonical/dressed.png (ground truth, first turn-around frame)
   body tracking      $RUN/track-body/ (poses.json, joints.json, frames.csv, preview_*.png)
+  its evaluation     $RUN/eval/track-body/report.json (MPJPE, front share, lost frames)
 TXT

@@ -740,4 +740,16 @@ void RgbdSequenceWriter::writeGtJoints(const std::vector<std::string>& names,
   sink_.write("gt/joints.json", [&](const fs::path& tmp) { writeTextFile(tmp, text); });
 }
 
+FrameRange selectFrameRange(const RgbdSequence& seq, const std::string& which) {
+  if (which == "all") return {0, seq.frameCount()};
+  if (which != "turnaround" && which != "performance") {
+    throw UsageError("--frames must be turnaround, performance or all, got \"" + which + "\"");
+  }
+  const std::optional<FrameRange>& r = which == "turnaround" ? seq.turnaround() : seq.performance();
+  if (!r || r->size() <= 0) {
+    throw InputError(seq.dir() / "sequence.json", "names no " + which + " frames");
+  }
+  return *r;
+}
+
 }  // namespace simulcap

@@ -194,6 +194,11 @@ class RgbdSequence {
   std::vector<std::array<Eigen::Vector3d, 24>> joints_;
 };
 
+/// @brief The frames a stage's --frames names: "turnaround" or "performance" (the ranges of
+/// sequence.json; InputError naming it when the sequence has none) or "all"; UsageError for
+/// another word.
+FrameRange selectFrameRange(const RgbdSequence& seq, const std::string& which);
+
 /// @brief @p count frame numbers spread evenly over [0, frames), first and last included
 /// (all frames when count >= frames).
 std::vector<int> evenlySpacedFrames(int frames, int count);

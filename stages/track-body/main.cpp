@@ -25,18 +25,6 @@ using namespace simulcap;
 
 namespace {
 
-/// @brief The frames of --frames: turnaround, performance or all.
-FrameRange selectFrames(const RgbdSequence& seq, const std::string& which) {
-  if (which == "all") return {0, seq.frameCount()};
-  const std::optional<FrameRange>& r = which == "turnaround" ? seq.turnaround() : seq.performance();
-  if (which != "turnaround" && which != "performance") {
-    throw UsageError("--frames must be turnaround, performance or all, got \"" + which + "\"");
-  }
-  if (!r || r->size() <= 0) {
-    throw InputError(seq.dir() / "sequence.json", "names no " + which + " frames");
-  }
-  return *r;
-}
 
 /// @brief The centroid of the person's depth points (main camera).
 Eigen::Vector3d personCentroid(const cv::Mat& depth, const cv::Mat& mask, const PinholeCamera& k) {
@@ -75,7 +63,7 @@ int main(int argc, char** argv) {
     const Arguments& a = ctx.args();
     const fs::path seqDir = a.positional(0);
     const RgbdSequence seq = RgbdSequence::open(seqDir);
-    const FrameRange range = selectFrames(seq, a.value("frames"));
+    const FrameRange range = selectFrameRange(seq, a.value("frames"));
     const PinholeCamera& camera = seq.camera().intrinsics;
     const fs::path priorFile = a.given("prior") ? fs::path(a.value("prior")) : defaultPosePriorFile();
     std::vector<std::pair<std::string, fs::path>> inputs = {{"sequence", seqDir}, {"prior", priorFile}};

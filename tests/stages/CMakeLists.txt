@@ -36,3 +36,7 @@ add_dependencies(test_synth_short simulcap-synth)
 simulcap_test(test_track_body_cli SOURCES test_track_body_cli.cpp FIXTURE synth-tiny
               DEPS simulcap_io simulcap_body simulcap_scene)
 add_dependencies(test_track_body_cli simulcap-track-body simulcap-synth)
+
+simulcap_test(test_eval_oracle_cli SOURCES test_eval_oracle_cli.cpp FIXTURE synth-tiny
+              DEPS simulcap_io nlohmann_json::nlohmann_json)
+add_dependencies(test_eval_oracle_cli simulcap-eval simulcap-oracle simulcap-testscene simulcap-synth)

@@ -1,0 +1,154 @@
+// simulcap-eval <stage> RUN SEQ: a stage's artifact against the sequence's ground truth,
+// written to RUN/eval/<stage>/ (report.json: the summary; frames.csv: per frame).
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <sstream>
+
+#include "base/Error.h"
+#include "base/Files.h"
+#include "base/Json.h"
+#include "base/Log.h"
+#include "body/BodyMesh.h"
+#include "body/BodyModelIO.h"
+#include "eval/JointError.h"
+#include "eval/TrackingMetrics.h"
+#include "io/JointTrack.h"
+#include "io/PngIO.h"
+#include "io/RgbdSequence.h"
+#include "scene/WorldFrame.h"
+#include "stage/Stage.h"
+
+using namespace simulcap;
+
+namespace {
+
+struct Summary {
+  double mean = 0, median = 0, max = 0;
+};
+
+Summary summarize(std::vector<double> v) {
+  Summary s;
+  if (v.empty()) return s;
+  for (double x : v) s.mean += x;
+  s.mean /= v.size();
+  std::sort(v.begin(), v.end());
+  s.median = v[v.size() / 2];
+  s.max = v.back();
+  return s;
+}
+
+OrderedJson summaryJson(const std::vector<double>& v) {
+  const Summary s = summarize(v);
+  return {{"frames", v.size()}, {"mean", s.mean}, {"median", s.median}, {"max", s.max}};
+}
+
+StageCommand trackBodyCommand() {
+  CommandSpec spec;
+  spec.name = "track-body";
+  spec.summary = "joint errors and interpenetration of a track-body artifact";
+  spec.description =
+      "Reads RUN/track-body (poses.json, body.body, joints.json, floor.json) and the "
+      "sequence's gt/joints.json and gt/depth (the depth before noise). Per frame: MPJPE and "
+      "PA-MPJPE (mm) against gt/joints.json, the share of the posed body's vertices that "
+      "project onto the person's clean depth (gt/labels > 0 where labels exist) and lie more "
+      "than 1 cm in front of it, lost (MPJPE over "
+      "100 mm); summarised over all frames, the turn-around and the performance, with the "
+      "longest run of lost frames and the runs of more than 10 (unrecovered losses).";
+  spec.positional("RUN", "the run folder (RUN/track-body is evaluated)");
+  spec.positional("SEQ", "the sequence with its ground truth");
+  return {spec, [](StageContext& ctx) {
+            const fs::path run = ctx.args().positional(0), seqDir = ctx.args().positional(1);
+            const fs::path art = run / "track-body";
+            const RgbdSequence seq = RgbdSequence::open(seqDir);
+            if (!seq.groundTruth().joints) {
+              throw InputError(seqDir / "gt/joints.json", "missing: the evaluation needs ground truth");
+            }
+            const PoseSequence poses = readPoseSequence(art / "poses.json");
+            const BodyModel body = readBodyModel(art / "body.body");
+            requirePosesMatchBody(poses, bodyRestJoints(body), art / "poses.json", art / "body.body");
+            const JointTrack joints = readJointTrack(art / "joints.json", seq.frameCount());
+            const WorldFrame world = readWorldFrame(art / "floor.json");
+            if (joints.frames.size() != poses.frames.size() || joints.firstFrame != poses.firstFrame) {
+              throw InputError(art / "joints.json", "covers other frames than poses.json");
+            }
+            StageOutput& out = ctx.openOutput({{"run", art}, {"sequence", seqDir}});
+            const PinholeCamera& k = seq.camera().intrinsics;
+            std::vector<double> mp, pa, front, mpTurn, mpPerf;
+            std::ostringstream csv;
+            csv << "frame,mpjpe_mm,pa_mpjpe_mm,front_share,projected_vertices,lost\n";
+            Progress progress("eval track-body", static_cast<int>(poses.frames.size()));
+            for (std::size_t i = 0; i < poses.frames.size(); ++i) {
+              const int f = poses.firstFrame + static_cast<int>(i);
+              const JointSet a = toJointSet(joints.frames[i]), g = toJointSet(seq.gtJoints()[f]);
+              mp.push_back(1e3 * mpjpe(a, g));
+              pa.push_back(1e3 * paMpjpe(a, g));
+              const TriMesh m = transformMesh(posedBodyMesh(body, poses.frames[i], Eigen::VectorXd()),
+                                              world.worldToMain.cast<float>());
+              std::vector<double> v;
+              for (const Vec3f& p : m.vertices) v.insert(v.end(), {p.x(), p.y(), p.z()});
+              const fs::path clean = seqDir / "gt/depth" / frameFileName(f, ".png");
+              cv::Mat depth;
+              readDepthPng(clean).convertTo(depth, CV_32F, 1.0 / seq.camera().depthScale);
+              if (seq.groundTruth().labels) depth.setTo(0.0f, seq.readGtLabels(f) == 0);  // the person's
+              int projected = 0;
+              front.push_back(bodyFrontShare(v, depth, k, 0.01, &projected));
+              if (seq.turnaround() && seq.turnaround()->contains(f)) mpTurn.push_back(mp.back());
+              if (seq.performance() && seq.performance()->contains(f)) mpPerf.push_back(mp.back());
+              char row[160];
+              std::snprintf(row, sizeof row, "%d,%.3f,%.3f,%.5f,%d,%d\n", f, mp.back(), pa.back(),
+                            front.back(), projected, mp.back() > 100.0 ? 1 : 0);
+              csv << row;
+              progress.tick();
+            }
+            const TrackLosses losses = trackLosses(mp);
+            OrderedJson report;
+            report["stage"] = "track-body";
+            report["first_frame"] = poses.firstFrame;
+            report["mpjpe_mm"] = summaryJson(mp);
+            report["pa_mpjpe_mm"] = summaryJson(pa);
+            report["front_share"] = summaryJson(front);
+            report["mpjpe_mm_turnaround"] = summaryJson(mpTurn);
+            report["mpjpe_mm_performance"] = summaryJson(mpPerf);
+            report["lost_frames"] = losses.lostFrames;
+            report["longest_lost_run"] = losses.longestRun;
+            report["unrecovered_runs"] = losses.unrecoveredRuns;
+            report["definitions"] =
+                "MPJPE/PA-MPJPE: libcore/eval/JointError.h against gt/joints.json; front_share: "
+                "vertices more than 1 cm in front of gt/depth among those projecting onto the "
+                "person's pixels of it (gt/labels > 0); "
+                "lost: MPJPE > 100 mm; unrecovered: more than 10 lost frames in a row";
+            out.writeText("frames.csv", csv.str());
+            out.writeJson("report.json", report);
+            const Summary s = summarize(mp);
+            std::printf("track-body: %zu frames, MPJPE mean %.1f median %.1f max %.1f mm, PA-MPJPE mean "
+                        "%.1f mm, front share %.4f, %d lost, %d unrecovered runs\n",
+                        mp.size(), s.mean, s.median, s.max, summarize(pa).mean, summarize(front).mean,
+                        losses.lostFrames, losses.unrecoveredRuns);
+          }};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Without --output a report goes to RUN/eval/<stage>/.
+  std::vector<char*> args(argv, argv + argc);
+  std::string output;
+  const bool given = std::any_of(args.begin(), args.end(), [](const char* a) { return !std::strcmp(a, "--output"); });
+  if (!given && argc >= 3 && argv[1][0] != '-') {
+    for (int i = 2; i < argc; ++i) {
+      if (argv[i][0] != '-') {
+        output = (fs::path(argv[i]) / "eval" / argv[1]).string();
+        break;
+      }
+    }
+    if (!output.empty()) {
+      static char flag[] = "--output";
+      args.push_back(flag);
+      args.push_back(output.data());
+    }
+  }
+  return runStageCommands(static_cast<int>(args.size()), args.data(), "eval",
+                          "compare a stage's artifact with the ground truth", {trackBodyCommand()});
+}

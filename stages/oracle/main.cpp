@@ -1,0 +1,82 @@
+// simulcap-oracle <stage> SEQ --output DIR: a stage's artifact written from the sequence's
+// ground truth (gt/), so that any stage can be swapped for the truth in the pipeline (the
+// ablations "with true poses" and the ideal capture). Capture stages never read gt/.
+
+#include <sstream>
+
+#include "base/Error.h"
+#include "base/Json.h"
+#include "body/BodyModelIO.h"
+#include "io/JointTrack.h"
+#include "io/RgbdSequence.h"
+#include "scene/WorldFrame.h"
+#include "stage/Stage.h"
+
+using namespace simulcap;
+
+namespace {
+
+
+StageCommand trackBodyCommand() {
+  CommandSpec spec;
+  spec.name = "track-body";
+  spec.summary = "the track-body artifact from gt/ (true poses with gt/body/model.body)";
+  spec.description =
+      "Writes what simulcap-track-body writes, from the ground truth: poses.json (the frames "
+      "of gt/body/poses.json, world frame), body.body (gt/body/model.body: the poses move "
+      "that body only), joints.json (gt/joints.json's frames), floor.json (the floor y = 0 "
+      "of gt/body/info.json's world_to_main) and frames.csv with the frame numbers and "
+      "empty energy columns (the oracle optimises nothing). Takes the options of "
+      "simulcap-track-body that select frames; the others (--body, --floor, --prior) are "
+      "refused, since the truth fixes them.";
+  spec.positional("SEQ", "the sequence with its ground truth");
+  spec.option("frames", "WHICH", "turnaround, performance or all", "all");
+  return {spec, [](StageContext& ctx) {
+            const fs::path seqDir = ctx.args().positional(0);
+            const RgbdSequence seq = RgbdSequence::open(seqDir);
+            const FrameRange range = selectFrameRange(seq, ctx.args().value("frames"));
+            const fs::path gtPoses = seqDir / "gt/body/poses.json", gtBody = seqDir / "gt/body/model.body";
+            const fs::path gtInfo = seqDir / "gt/body/info.json", gtJoints = seqDir / "gt/joints.json";
+            const BodyModel body = readBodyModel(gtBody);
+            PoseSequence all = readPoseSequence(gtPoses);
+            requirePosesMatchBody(all, bodyRestJoints(body), gtPoses, gtBody);
+            if (all.firstFrame != 0 || static_cast<int>(all.frames.size()) != seq.frameCount()) {
+              throw InputError(gtPoses, "must cover the whole sequence (" +
+                                            std::to_string(seq.frameCount()) + " frames)");
+            }
+            const JointTrack gtTrack = readJointTrack(gtJoints, seq.frameCount());
+            const OrderedJson info = readJsonFile(gtInfo);
+            const std::vector<double> T = jsonField<std::vector<double>>(info, "world_to_main", gtInfo);
+            if (T.size() != 16) throw InputError(gtInfo, "\"world_to_main\" must hold 16 numbers");
+            WorldFrame world;
+            for (int r = 0; r < 4; ++r)
+              for (int c = 0; c < 4; ++c) world.worldToMain(r, c) = T[4 * r + c];
+            world.floor = floorOfWorldToMain(world.worldToMain);
+            world.sourceFrame = range.first;
+
+            StageOutput& out = ctx.openOutput({{"sequence", seqDir}});
+            PoseSequence poses = all;
+            poses.firstFrame = range.first;
+            poses.frames.assign(all.frames.begin() + range.first, all.frames.begin() + range.end);
+            poses.restJoints = bodyRestJoints(body);
+            JointTrack joints = gtTrack;
+            joints.firstFrame = range.first;
+            joints.frames.assign(gtTrack.frames.begin() + range.first, gtTrack.frames.begin() + range.end);
+            std::ostringstream csv;
+            csv << "frame,e_data_m2,e_behind_m2,e_prior,data_pairs,behind_pairs,visible_vertices,"
+                   "data_rms_m,iterations,failed,recovered,ms\n";
+            for (int f = range.first; f < range.end; ++f) csv << f << ",,,,,,,,0,0,0,\n";
+            out.write("poses.json", [&](const fs::path& t) { writePoseSequence(t, poses); });
+            out.write("body.body", [&](const fs::path& t) { writeBodyModel(t, body); });
+            out.writeText("joints.json", jointTrackText(joints));
+            out.write("floor.json", [&](const fs::path& t) { writeWorldFrame(t, world); });
+            out.writeText("frames.csv", csv.str());
+          }};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return runStageCommands(argc, argv, "oracle", "write a stage's artifact from the ground truth",
+                          {trackBodyCommand()});
+}
