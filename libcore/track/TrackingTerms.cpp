@@ -1,6 +1,7 @@
 #include "track/TrackingTerms.h"
 
 #include <Eigen/Cholesky>
+#include <tbb/parallel_for.h>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -12,6 +13,24 @@ namespace simulcap {
 namespace {
 
 constexpr int kT = 3 * kJointCount;  ///< column of the translation
+
+/// @brief Runs @p fill(begin, end, out) over fixed blocks of [0, n) in parallel (TBB) and
+/// concatenates the blocks' outputs in block order: the result does not depend on the
+/// thread count.
+template <class Pair, class Fill>
+std::vector<Pair> gatherBlocks(int n, int block, const Fill& fill) {
+  const int blocks = (n + block - 1) / block;
+  std::vector<std::vector<Pair>> parts(static_cast<std::size_t>(std::max(blocks, 0)));
+  tbb::parallel_for(0, blocks, [&](int b) {
+    fill(b * block, std::min(n, (b + 1) * block), parts[b]);
+  });
+  std::size_t total = 0;
+  for (const auto& p : parts) total += p.size();
+  std::vector<Pair> out;
+  out.reserve(total);
+  for (auto& p : parts) out.insert(out.end(), p.begin(), p.end());
+  return out;
+}
 
 /// @brief The non-zero entries of point @p i's row along @p a: (column, value) pairs.
 int rowEntries(const SkinInfluences& inf, const SkinningResults& res, int i,
@@ -101,21 +120,21 @@ PoseVector pointRow(const SkinInfluences& inf, const SkinningResults& res, int i
 std::vector<DataPair> findDataPairs(const DepthObservation& obs, const std::vector<double>& vertices,
                                     const std::vector<double>& normals,
                                     const std::vector<float>& zbuffer, const PairGates& gates) {
-  std::vector<DataPair> pairs;
   const int n = static_cast<int>(vertices.size() / 3);
-  for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d v(vertices[3 * i], vertices[3 * i + 1], vertices[3 * i + 2]);
-    const Eigen::Vector3d c = toCamera(obs, v);
-    const long px = pixelOf(obs, c);
-    if (px < 0 || !obs.valid(px) || !(zbuffer[px] > 0.0f)) continue;
-    if (std::abs(c.z() - zbuffer[px]) > gates.visibilityToleranceM) continue;  // hidden
-    const Eigen::Vector3d u = obs.points[px].cast<double>(), nu = obs.normals[px].cast<double>();
-    if ((v - u).norm() > gates.maxDistanceM) continue;
-    const Eigen::Vector3d nv(normals[3 * i], normals[3 * i + 1], normals[3 * i + 2]);
-    if (nv.dot(nu) < gates.minNormalCos) continue;
-    pairs.push_back({i, u, nu});
-  }
-  return pairs;
+  return gatherBlocks<DataPair>(n, 1024, [&](int begin, int end, std::vector<DataPair>& pairs) {
+    for (int i = begin; i < end; ++i) {
+      const Eigen::Vector3d v(vertices[3 * i], vertices[3 * i + 1], vertices[3 * i + 2]);
+      const Eigen::Vector3d c = toCamera(obs, v);
+      const long px = pixelOf(obs, c);
+      if (px < 0 || !obs.valid(px) || !(zbuffer[px] > 0.0f)) continue;
+      if (std::abs(c.z() - zbuffer[px]) > gates.visibilityToleranceM) continue;  // hidden
+      const Eigen::Vector3d u = obs.points[px].cast<double>(), nu = obs.normals[px].cast<double>();
+      if ((v - u).norm() > gates.maxDistanceM) continue;
+      const Eigen::Vector3d nv(normals[3 * i], normals[3 * i + 1], normals[3 * i + 2]);
+      if (nv.dot(nu) < gates.minNormalCos) continue;
+      pairs.push_back({i, u, nu});
+    }
+  });
 }
 
 namespace {
@@ -212,9 +231,10 @@ std::vector<DataPair> findDepthToModelPairs(const DepthObservation& obs,
     if (nv.dot(eye - v) > 0) front.push_back(i);
   }
   const VertexGrid grid(vertices, front, 0.04);  // measured: 2 cm cells 68 ms a frame, 4 cm 53, 6 cm 54
-  std::vector<DataPair> pairs;
   const int w = obs.camera.width, h = obs.camera.height;
-  for (int pv = 0; pv < h; pv += step)
+  const int rows = (h + step - 1) / step;  // the sampled rows, in blocks of 8
+  return gatherBlocks<DataPair>(rows, 8, [&](int begin, int end, std::vector<DataPair>& pairs) {
+  for (int pv = begin * step; pv < std::min(h, end * step); pv += step)
     for (int pu = 0; pu < w; pu += step) {
       const std::size_t px = static_cast<std::size_t>(pv) * w + pu;
       if (!obs.valid(px)) continue;
@@ -228,15 +248,15 @@ std::vector<DataPair> findDepthToModelPairs(const DepthObservation& obs,
       });
       if (best >= 0) pairs.push_back({best, u, nu});
     }
-  return pairs;
+  });
 }
 
 std::vector<BehindPair> findBehindPairs(const DepthObservation& obs,
                                         const std::vector<double>& vertices,
                                         const PairGates& gates) {
-  std::vector<BehindPair> pairs;
   const int n = static_cast<int>(vertices.size() / 3), r = gates.behindSearchPx;
-  for (int i = 0; i < n; ++i) {
+  return gatherBlocks<BehindPair>(n, 1024, [&](int begin, int end, std::vector<BehindPair>& pairs) {
+  for (int i = begin; i < end; ++i) {
     const Eigen::Vector3d v(vertices[3 * i], vertices[3 * i + 1], vertices[3 * i + 2]);
     const Eigen::Vector3d c = toCamera(obs, v);
     int u0 = 0, v0 = 0;
@@ -261,7 +281,7 @@ std::vector<BehindPair> findBehindPairs(const DepthObservation& obs,
     if (!(nu.dot(v - u) > gates.behindMarginM)) continue;
     pairs.push_back({i, u - nu * gates.behindSigmaM});
   }
-  return pairs;
+  });
 }
 
 double huber(double e, double scale, double* weight) {

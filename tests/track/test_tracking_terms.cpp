@@ -4,6 +4,8 @@
 #include <ceres/ceres.h>
 #include <gtest/gtest.h>
 
+#include <tbb/global_control.h>
+
 #include <cmath>
 #include <filesystem>
 
@@ -171,6 +173,32 @@ TEST_F(TrackingTerms, BehindTermMovesTheBodyBehindAPlane) {
   for (int i = 0; i < tracker.skinning().vertexCount; ++i) front += tracker.workspace().vertex(i).z() > 0.1 + g.behindMarginM;
   EXPECT_EQ(front, 0);
   EXPECT_LT(r.pose.translation.z(), -0.05);  // moved back, away from the camera
+}
+
+TEST_F(TrackingTerms, PairSearchesDoNotDependOnTheThreadCount) {
+  const Eigen::Matrix4d T = test::frontCamera();
+  const BodyPose truth = aPose(45.0);
+  const cv::Mat depth = test::renderBodyDepth(model(), truth, Eigen::VectorXd(), T, true, 5);
+  const DepthObservation obs = makeDepthObservation(depth, cv::Mat(), test::kinectCamera(), T, DepthParams{});
+  BodyTracker tracker(model(), Eigen::VectorXd(), nullptr, BodyTrackParams{}, test::kinectCamera());
+  BodyPose start = truth;
+  start.translation.x() += 0.03;
+  tracker.evaluate(obs, start);
+  const std::vector<double>& v = tracker.workspace().vertices;
+  const std::vector<double>& n = tracker.vertexNormals();
+  auto search = [&](int threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    return std::make_pair(findDepthToModelPairs(obs, v, n, PairGates{}, 2), findBehindPairs(obs, v, PairGates{}));
+  };
+  const auto one = search(1), two = search(2);
+  ASSERT_GT(one.first.size(), 1000u);
+  ASSERT_EQ(one.first.size(), two.first.size());
+  for (std::size_t i = 0; i < one.first.size(); ++i) {
+    EXPECT_EQ(one.first[i].vertex, two.first[i].vertex);
+    EXPECT_EQ(one.first[i].point, two.first[i].point);
+  }
+  ASSERT_EQ(one.second.size(), two.second.size());
+  for (std::size_t i = 0; i < one.second.size(); ++i) EXPECT_EQ(one.second[i].target, two.second[i].target);
 }
 
 }  // namespace
