@@ -15,8 +15,8 @@ cv::Mat trackPreview(const cv::Mat& depthM, const PinholeCamera& camera,
   cv::Mat mask(depthM.size(), CV_8UC1, cv::Scalar(0));
   for (int v = 0; v < mask.rows; ++v)
     for (int u = 0; u < mask.cols; ++u) mask.at<std::uint8_t>(v, u) = b.face_id[b.index(u, v)] >= 0 ? 255 : 0;
-  cv::Mat white(image.size(), image.type(), cv::Scalar(255, 255, 255)), tinted;
-  cv::addWeighted(image, 0.6, white, 0.4, 0.0, tinted);
+  cv::Mat tint(image.size(), image.type(), cv::Scalar(255, 60, 160)), tinted;  // BGR violet
+  cv::addWeighted(image, 0.5, tint, 0.5, 0.0, tinted);
   tinted.copyTo(image, mask);
   cv::Mat eroded;
   cv::erode(mask, eroded, cv::Mat());
