@@ -145,10 +145,16 @@ BodyTrackResult BodyTracker::fit(const DepthObservation& obs, const BodyPose& st
     notRoot.push_back(k);
     if (k != 1 && k != 2 && k != 3 && k != 6 && k != 9) notTorso.push_back(k);  // hips, spine
   }
-  const BodyTrackParams keep = params_;
-  params_.dataMaxDistanceM = std::max(keep.dataMaxDistanceM, keep.coarseMaxDistanceM);
-  BodyPose pose = iterate(obs, start, frozenJoints(params_, notRoot));
-  params_ = keep;
+  BodyPose pose;
+  {
+    struct Restore {  // the wider gate for the root stage only, also on an exception
+      BodyTrackParams& params;
+      const BodyTrackParams keep;
+      ~Restore() { params = keep; }
+    } restore{params_, params_};
+    params_.dataMaxDistanceM = std::max(params_.dataMaxDistanceM, params_.coarseMaxDistanceM);
+    pose = iterate(obs, start, frozenJoints(params_, notRoot));
+  }
   pose = iterate(obs, pose, frozenJoints(params_, notTorso));
   for (int r = 0; r < rounds; ++r) pose = iterate(obs, pose, frozenJoints(params_));
   BodyTrackResult result;
