@@ -53,6 +53,7 @@ int main(int argc, char** argv) {
       "Writes poses.json (world frame, first_frame), body.body (the body used), joints.json "
       "(main camera, the format of gt/joints.json), floor.json, frames.csv (per frame: each "
       "term, pairs, failures, milliseconds) and preview PNGs of the body over the depth.";
+  spec.configSections = {"depth", "floor", "person", "track"};  // saved in stage.json
   spec.positional("SEQ", "the RGBD sequence folder");
   spec.option("body", "FILE.body", "body model (default: the generated default body)");
   spec.option("floor", "FILE.json", "floor.json of the run (default: found on the first frame)");

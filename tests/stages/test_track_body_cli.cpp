@@ -7,6 +7,7 @@
 
 #include "CliTest.h"
 #include "base/Files.h"
+#include "base/Json.h"
 #include "SynthFixture.h"
 #include "body/BodyModelIO.h"
 #include "io/JointTrack.h"
@@ -47,6 +48,10 @@ TEST_F(TrackBodyCli, WritesPosesJointsFloorFramesAndPreviews) {
   const JointTrack joints = readJointTrack(tmp_ / "tb/joints.json", seq.frameCount());
   ASSERT_EQ(static_cast<int>(joints.frames.size()), range.size());
   EXPECT_NO_THROW(readWorldFrame(tmp_ / "tb/floor.json"));
+  // The parameters actually used are saved beside the results.
+  const OrderedJson stage = readJsonFile(tmp_ / "tb/stage.json");
+  EXPECT_EQ(stage["config"]["track"]["icp_iterations"].get<int>(), 6);
+  EXPECT_TRUE(stage["config"].contains("person") && stage["config"].contains("floor"));
   std::ifstream csv(tmp_ / "tb/frames.csv");
   int lines = 0;
   for (std::string line; std::getline(csv, line);) ++lines;
