@@ -22,6 +22,12 @@ Eigen::Vector3d matrixToAxisAngle(const Eigen::Matrix3d& rotation) {
   return aa.angle() * aa.axis();
 }
 
+Eigen::Matrix3d skewMatrix(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
+  return m;
+}
+
 JointTransforms forwardKinematics(const JointPositions& restJoints, const BodyPose& pose) {
   JointTransforms g;
   for (int k = 0; k < kJointCount; ++k) {

@@ -21,6 +21,8 @@ using JointTransforms = std::array<Eigen::Isometry3d, kJointCount>;
 Eigen::Matrix3d axisAngleToMatrix(const Eigen::Vector3d& axisAngle);
 /// @brief Axis-angle vector of a rotation matrix (angle in [0, pi]).
 Eigen::Vector3d matrixToAxisAngle(const Eigen::Matrix3d& rotation);
+/// @brief The cross-product matrix [v]x: [v]x w = v x w.
+Eigen::Matrix3d skewMatrix(const Eigen::Vector3d& v);
 
 /// @brief World transforms G_k of every joint for @p pose on rest joints @p restJoints.
 JointTransforms forwardKinematics(const JointPositions& restJoints, const BodyPose& pose);

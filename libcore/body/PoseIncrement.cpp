@@ -9,19 +9,9 @@
 
 namespace simulcap {
 
-namespace {
-
-Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-  return m;
-}
-
-}  // namespace
-
 Eigen::Matrix3d so3LeftJacobianInverse(const Eigen::Vector3d& w) {
   const double a = w.norm();
-  const Eigen::Matrix3d W = skew(w);
+  const Eigen::Matrix3d W = skewMatrix(w);
   const double c = a < 1e-4 ? 1.0 / 12.0 + a * a / 720.0
                             : 1.0 / (a * a) - std::cos(0.5 * a) / (2.0 * a * std::sin(0.5 * a));
   return Eigen::Matrix3d::Identity() - 0.5 * W + c * W * W;

@@ -27,12 +27,6 @@ bool inSubtree(int joint, int ancestor) {
   return false;
 }
 
-Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
-  return m;
-}
-
 /// @brief Runs @p body(begin, end) over the vertices, split with TBB for large models
 /// unless @p parallel is false (then on the calling thread only: SkinningResults::parallel).
 template <class F>
@@ -271,7 +265,7 @@ void SkinningResults::resizeResults(int points, int chainEntries, int shapes) {
   computed = 0;
 }
 
-Eigen::Matrix3d SkinningResults::rotationJacobian(int entry) const { return -skew(lever(entry)); }
+Eigen::Matrix3d SkinningResults::rotationJacobian(int entry) const { return -skewMatrix(lever(entry)); }
 
 void SkinningWorkspace::resize(const SkinningModel& model) {
   const std::size_t n = model.vertexCount;
@@ -394,7 +388,7 @@ void denseJacobian(const SkinInfluences& influences, const SkinningResults& resu
 
 Eigen::Matrix3d so3LeftJacobian(const Eigen::Vector3d& w) {
   const double a2 = w.squaredNorm();
-  const Eigen::Matrix3d W = skew(w);
+  const Eigen::Matrix3d W = skewMatrix(w);
   double c1, c2;  // (1 - cos a) / a^2, (a - sin a) / a^3
   if (a2 < 1e-8) {
     c1 = 0.5 - a2 / 24.0;

@@ -52,6 +52,18 @@ std::vector<int> depthComponents(const cv::Mat& depthM, const cv::Mat& candidate
 
 }  // namespace
 
+Eigen::Vector3d personCentroid(const cv::Mat& depthM, const cv::Mat& mask, const PinholeCamera& k) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (int v = 0; v < depthM.rows; ++v)
+    for (int u = 0; u < depthM.cols; ++u) {
+      const float z = depthM.at<float>(v, u);
+      if (mask.at<std::uint8_t>(v, u) && z > 0) sum += k.backProject(float(u), float(v), z).cast<double>(), ++n;
+    }
+  if (n == 0) throw std::runtime_error("no person: the mask holds no pixel with depth");
+  return sum / n;
+}
+
 PersonMaskParams PersonMaskParams::fromConfig(const Config& config) {
   PersonMaskParams p;
   p.minDepthM = config.get<float>("depth.min_m");

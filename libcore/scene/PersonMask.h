@@ -61,4 +61,9 @@ struct PersonMask {
 PersonMask personMask(const cv::Mat& depthM, const PinholeCamera& camera, const FloorPlane& floor,
                       const PersonMaskParams& params);
 
+/// @brief The centroid of the person's depth points (main camera): @p mask's pixels with
+/// depth in @p depthM; the subject point of worldFrameFromFloor until a body is fitted.
+/// std::runtime_error when the mask holds no pixel with depth.
+Eigen::Vector3d personCentroid(const cv::Mat& depthM, const cv::Mat& mask, const PinholeCamera& camera);
+
 }  // namespace simulcap

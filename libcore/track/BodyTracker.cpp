@@ -53,23 +53,13 @@ void BodyTracker::linearise(const DepthObservation& obs, const BodyPose& pose) {
   }
   const RasterBuffers& zb = raster_.render(cameraMesh_);
   const PairGates gates = gatesOf(params_);
-  data_ = findDataPairs(obs, ws_.vertices, normals_, zb.depth, gates);
+  data_ = findDataPairs(obs, ws_.vertices, normals_, zb.depth, gates, &visible_);
   if (params_.depthToModelStep > 0) {
     const std::vector<DataPair> back =
         findDepthToModelPairs(obs, ws_.vertices, normals_, gates, params_.depthToModelStep);
     data_.insert(data_.end(), back.begin(), back.end());
   }
   behind_ = findBehindPairs(obs, ws_.vertices, gates);
-  visible_ = 0;
-  for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d c = R * ws_.vertex(i) + t;
-    if (!(c.z() > 0)) continue;
-    const int u = static_cast<int>(std::lround(obs.camera.fx * c.x() / c.z() + obs.camera.cx));
-    const int v = static_cast<int>(std::lround(obs.camera.fy * c.y() / c.z() + obs.camera.cy));
-    if (u < 0 || v < 0 || u >= obs.camera.width || v >= obs.camera.height) continue;
-    const float z = zb.depth[zb.index(u, v)];
-    visible_ += z > 0 && std::abs(c.z() - z) <= params_.visibilityToleranceM;
-  }
 }
 
 BodyTrackEnergies BodyTracker::energiesOfPairs() const {

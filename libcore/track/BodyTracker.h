@@ -31,10 +31,6 @@ struct BodyTrackEnergies {
   double data = 0, behind = 0, prior = 0;
   int dataPairs = 0, behindPairs = 0;
   int visibleVertices = 0;
-  /// @brief l_data data + l_behind behind + l_pri prior.
-  double total(const BodyTrackParams& p, int iteration) const {
-    return p.lambdaData * data + p.lambdaBehindAt(iteration) * behind + p.lambdaPrior * prior;
-  }
 };
 
 struct BodyTrackResult {

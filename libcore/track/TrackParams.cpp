@@ -30,14 +30,11 @@ BodyTrackParams BodyTrackParams::fromConfig(const Config& c) {
   return p;
 }
 
-namespace {
-double scheduleAt(const std::vector<double>& values, int it) {
-  if (values.empty()) return 0.0;
-  return values[std::min<std::size_t>(static_cast<std::size_t>(std::max(it, 0)), values.size() - 1)];
+double BodyTrackParams::lambdaBehindAt(int it) const {
+  if (lambdaBehind.empty()) return 0.0;
+  return lambdaBehind[std::min<std::size_t>(static_cast<std::size_t>(std::max(it, 0)),
+                                            lambdaBehind.size() - 1)];
 }
-}  // namespace
-
-double BodyTrackParams::lambdaBehindAt(int it) const { return scheduleAt(lambdaBehind, it); }
 
 
 std::string BodyTrackParams::validate() const {

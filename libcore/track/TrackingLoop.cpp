@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "base/Error.h"
@@ -9,6 +10,19 @@
 #include "config/Config.h"
 
 namespace simulcap {
+
+const char* const kFrameTableHeader =
+    "frame,e_data_m2,e_behind_m2,e_prior,data_pairs,behind_pairs,visible_vertices,"
+    "data_rms_m,iterations,failed,recovered,ms\n";
+
+std::string frameTableRow(const FrameTrackRecord& rec, double ms) {
+  char row[256];
+  std::snprintf(row, sizeof row, "%d,%.6e,%.6e,%.3f,%d,%d,%d,%.6f,%d,%d,%d,%.1f\n", rec.frame,
+                rec.energies.data, rec.energies.behind, rec.energies.prior, rec.energies.dataPairs,
+                rec.energies.behindPairs, rec.energies.visibleVertices, rec.dataRms(),
+                rec.iterations, rec.failed ? 1 : 0, rec.recovered ? 1 : 0, ms);
+  return row;
+}
 
 TrackFailureParams TrackFailureParams::fromConfig(const Config& c) {
   TrackFailureParams p;

@@ -48,6 +48,11 @@ struct FrameTrackRecord {
   }
 };
 
+/// @brief The header line of track-body's frames.csv (also written by its oracle).
+extern const char* const kFrameTableHeader;
+/// @brief One frames.csv line: @p rec's terms, pairs, iterations and flags, and @p ms.
+std::string frameTableRow(const FrameTrackRecord& rec, double ms);
+
 class BodyTrackingLoop {
  public:
   BodyTrackingLoop(BodyTracker& tracker, const TrackFailureParams& params);

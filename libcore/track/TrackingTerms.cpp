@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <tbb/parallel_for.h>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -119,22 +120,30 @@ PoseVector pointRow(const SkinInfluences& inf, const SkinningResults& res, int i
 
 std::vector<DataPair> findDataPairs(const DepthObservation& obs, const std::vector<double>& vertices,
                                     const std::vector<double>& normals,
-                                    const std::vector<float>& zbuffer, const PairGates& gates) {
+                                    const std::vector<float>& zbuffer, const PairGates& gates,
+                                    int* visible) {
   const int n = static_cast<int>(vertices.size() / 3);
-  return gatherBlocks<DataPair>(n, 1024, [&](int begin, int end, std::vector<DataPair>& pairs) {
+  std::atomic<int> shown{0};
+  std::vector<DataPair> pairs = gatherBlocks<DataPair>(n, 1024, [&](int begin, int end, std::vector<DataPair>& pairs) {
+    int count = 0;
     for (int i = begin; i < end; ++i) {
       const Eigen::Vector3d v(vertices[3 * i], vertices[3 * i + 1], vertices[3 * i + 2]);
       const Eigen::Vector3d c = toCamera(obs, v);
       const long px = pixelOf(obs, c);
-      if (px < 0 || !obs.valid(px) || !(zbuffer[px] > 0.0f)) continue;
+      if (px < 0 || !(zbuffer[px] > 0.0f)) continue;
       if (std::abs(c.z() - zbuffer[px]) > gates.visibilityToleranceM) continue;  // hidden
+      ++count;
+      if (!obs.valid(px)) continue;
       const Eigen::Vector3d u = obs.points[px].cast<double>(), nu = obs.normals[px].cast<double>();
       if ((v - u).norm() > gates.maxDistanceM) continue;
       const Eigen::Vector3d nv(normals[3 * i], normals[3 * i + 1], normals[3 * i + 2]);
       if (nv.dot(nu) < gates.minNormalCos) continue;
       pairs.push_back({i, u, nu});
     }
+    shown += count;
   });
+  if (visible) *visible = shown;
+  return pairs;
 }
 
 namespace {

@@ -84,10 +84,12 @@ struct PairGates {
 /// @brief Projective data pairs: every vertex of @p vertices (world, 3n) that the z-buffer
 /// @p zbuffer (camera depth per pixel, 0 = nothing; the posed surface rendered from the
 /// main camera) shows, paired with the depth point at its pixel when within the distance
-/// and normal gates (@p normals: the vertices' world normals, 3n).
+/// and normal gates (@p normals: the vertices' world normals, 3n). @p visible, if not null,
+/// receives the number of vertices the z-buffer shows (with depth at their pixel or not).
 std::vector<DataPair> findDataPairs(const DepthObservation& obs, const std::vector<double>& vertices,
                                     const std::vector<double>& normals,
-                                    const std::vector<float>& zbuffer, const PairGates& gates);
+                                    const std::vector<float>& zbuffer, const PairGates& gates,
+                                    int* visible = nullptr);
 
 /// @brief Depth-to-model pairs (the other direction of E_data): every @p step-th depth
 /// pixel paired with the nearest front-facing vertex (normal towards the camera) within

@@ -2,7 +2,6 @@
 // ground truth (gt/), so that any stage can be swapped for the truth in the pipeline (the
 // ablations "with true poses" and the ideal capture). Capture stages never read gt/.
 
-#include <sstream>
 
 #include "base/Error.h"
 #include "base/Json.h"
@@ -11,6 +10,7 @@
 #include "io/RgbdSequence.h"
 #include "scene/WorldFrame.h"
 #include "stage/Stage.h"
+#include "track/TrackingLoop.h"
 
 using namespace simulcap;
 
@@ -62,15 +62,13 @@ StageCommand trackBodyCommand() {
             JointTrack joints = gtTrack;
             joints.firstFrame = range.first;
             joints.frames.assign(gtTrack.frames.begin() + range.first, gtTrack.frames.begin() + range.end);
-            std::ostringstream csv;
-            csv << "frame,e_data_m2,e_behind_m2,e_prior,data_pairs,behind_pairs,visible_vertices,"
-                   "data_rms_m,iterations,failed,recovered,ms\n";
-            for (int f = range.first; f < range.end; ++f) csv << f << ",,,,,,,,0,0,0,\n";
+            std::string csv = kFrameTableHeader;  // the frames, no energies (nothing optimised)
+            for (int f = range.first; f < range.end; ++f) csv += std::to_string(f) + ",,,,,,,,0,0,0,\n";
             out.write("poses.json", [&](const fs::path& t) { writePoseSequence(t, poses); });
             out.write("body.body", [&](const fs::path& t) { writeBodyModel(t, body); });
             out.writeText("joints.json", jointTrackText(joints));
             out.write("floor.json", [&](const fs::path& t) { writeWorldFrame(t, world); });
-            out.writeText("frames.csv", csv.str());
+            out.writeText("frames.csv", csv);
           }};
 }
 

@@ -2,8 +2,6 @@
 // Sec. 4.1, Eq. 1-2), first form: the body surface alone as the data surface.
 
 #include <chrono>
-#include <cstdio>
-#include <sstream>
 
 #include "base/Error.h"
 #include "base/Files.h"
@@ -22,23 +20,6 @@
 #include "track/TrackingLoop.h"
 
 using namespace simulcap;
-
-namespace {
-
-
-/// @brief The centroid of the person's depth points (main camera).
-Eigen::Vector3d personCentroid(const cv::Mat& depth, const cv::Mat& mask, const PinholeCamera& k) {
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  int n = 0;
-  for (int v = 0; v < depth.rows; ++v)
-    for (int u = 0; u < depth.cols; ++u) {
-      const float z = depth.at<float>(v, u);
-      if (mask.at<std::uint8_t>(v, u) && z > 0) sum += k.backProject(float(u), float(v), z).cast<double>(), ++n;
-    }
-  return sum / std::max(n, 1);
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   CommandSpec spec;
@@ -91,13 +72,14 @@ int main(int argc, char** argv) {
       } catch (const std::runtime_error& e) {
         throw InputError(seq.main().depthPath(range.first), e.what());
       }
-      PersonMask person;
+      Eigen::Vector3d subject;
       try {
-        person = personMask(firstDepth, camera, fit.plane, maskParams);
+        const PersonMask person = personMask(firstDepth, camera, fit.plane, maskParams);
+        subject = personCentroid(firstDepth, person.mask, camera);
       } catch (const std::runtime_error& e) {
         throw InputError(seq.main().depthPath(range.first), e.what());
       }
-      world = worldFrameFromFloor(fit.plane, personCentroid(firstDepth, person.mask, camera));
+      world = worldFrameFromFloor(fit.plane, subject);
       world.inliers = fit.inliers;
       world.rmsM = fit.rmsM;
       world.sourceFrame = range.first;
@@ -114,9 +96,7 @@ int main(int argc, char** argv) {
     JointTrack joints;
     joints.names.assign(kJointNames.begin(), kJointNames.end());
     joints.firstFrame = range.first;
-    std::ostringstream csv;
-    csv << "frame,e_data_m2,e_behind_m2,e_prior,data_pairs,behind_pairs,visible_vertices,"
-           "data_rms_m,iterations,failed,recovered,ms\n";
+    std::string csv = kFrameTableHeader;
     const std::vector<int> previewFrames = [&] {
       std::vector<int> f;
       for (int i : evenlySpacedFrames(range.size(), 4)) f.push_back(range.first + i);
@@ -154,13 +134,8 @@ int main(int argc, char** argv) {
           main[k] = world.worldToMain.topLeftCorner<3, 3>() * w[k] + world.worldToMain.topRightCorner<3, 1>();
         }
         joints.frames.push_back(main);
-        char row[256];
-        std::snprintf(row, sizeof row, "%d,%.6e,%.6e,%.3f,%d,%d,%d,%.6f,%d,%d,%d,%.1f\n", f,
-                      rec.energies.data, rec.energies.behind, rec.energies.prior,
-                      rec.energies.dataPairs, rec.energies.behindPairs,
-                      rec.energies.visibleVertices, rec.dataRms(), rec.iterations, rec.failed ? 1 : 0,
-                      rec.recovered ? 1 : 0, ms);
-        csv << row;
+        rec.frame = f;
+        csv += frameTableRow(rec, ms);
         if (std::find(previewFrames.begin(), previewFrames.end(), f) != previewFrames.end()) {
           const cv::Mat png = trackPreview(depth, camera, world.worldToMain,
                                            posedBodyMesh(model, loop.pose(), Eigen::VectorXd()));
@@ -175,6 +150,6 @@ int main(int argc, char** argv) {
     out.writeText("joints.json", jointTrackText(joints));
     out.write("body.body", [&](const fs::path& t) { writeBodyModel(t, model); });
     out.write("floor.json", [&](const fs::path& t) { writeWorldFrame(t, world); });
-    out.writeText("frames.csv", csv.str());
+    out.writeText("frames.csv", csv);
   });
 }

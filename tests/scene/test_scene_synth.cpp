@@ -53,17 +53,7 @@ TEST_F(SceneOnTiny, WorldFrameFromTheFloorAndThePersonAgreesWithTheGenerators) {
   const FloorFit fit = detectFloor(depth, camera, FloorParams{});
   const PersonMask person = personMask(depth, camera, fit.plane, PersonMaskParams{});
   // The subject point: the centroid of the person's depth points (the visible front).
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  int n = 0;
-  for (int v = 0; v < depth.rows; ++v)
-    for (int u = 0; u < depth.cols; ++u) {
-      const float z = depth.at<float>(v, u);
-      if (person.mask.at<std::uint8_t>(v, u) && z > 0) {
-        sum += camera.backProject(float(u), float(v), z).cast<double>();
-        ++n;
-      }
-    }
-  const WorldFrame w = worldFrameFromFloor(fit.plane, sum / n);
+  const WorldFrame w = worldFrameFromFloor(fit.plane, personCentroid(depth, person.mask, camera));
   const Eigen::Vector3d originError = w.worldToMain.block<3, 1>(0, 3) - T.block<3, 1>(0, 3);
   const double zAngle = std::acos(std::min(1.0, w.worldToMain.block<3, 1>(0, 2).dot(T.block<3, 1>(0, 2)))) * 180 / M_PI;
   std::printf("origin %.1f mm from the generator's (under the pelvis), +z %.3f degrees off\n",

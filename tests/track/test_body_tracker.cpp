@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "BodyAndPrior.h"
+#include "PoseError.h"
 #include "RenderedBody.h"
 #include "body/DefaultBody.h"
 #include "body/Kinematics.h"
@@ -44,13 +45,6 @@ BodyPose perturbed(const BodyPose& pose, unsigned seed, double maxDeg, double ma
   return p;
 }
 
-double mpjpeOf(const JointPositions& rest, const BodyPose& a, const BodyPose& b) {
-  const JointPositions ja = posedJoints(rest, a), jb = posedJoints(rest, b);
-  double s = 0;
-  for (int k = 0; k < kJointCount; ++k) s += (ja[k] - jb[k]).norm();
-  return s / kJointCount;
-}
-
 /// @brief A natural pose: A-pose, elbows and knees bent a little, turned 20 degrees.
 BodyPose testPose(int variant) {
   BodyPose p = aPose(45.0);
@@ -77,10 +71,10 @@ std::vector<double> recover(const BodyModel& model, const PosePrior& prior, bool
     for (unsigned seed = 1; seed <= 3; ++seed) {
       const BodyPose start = perturbed(truth, 100 * variant + seed, 20.0, 0.10);
       const BodyTrackResult r = tracker.fit(obs, start);
-      errors.push_back(mpjpeOf(rest, r.pose, truth) * 1e3);
+      errors.push_back(test::poseMpjpe(rest, r.pose, truth) * 1e3);
       std::printf("%s pose %d start %u: MPJPE %.1f -> %.2f mm (data %d pairs %.2e m^2, behind %d "
                   "%.2e m^2, prior %.1f)\n",
-                  noisy ? "noisy" : "clean", variant, seed, mpjpeOf(rest, start, truth) * 1e3,
+                  noisy ? "noisy" : "clean", variant, seed, test::poseMpjpe(rest, start, truth) * 1e3,
                   errors.back(), r.energies.dataPairs, r.energies.data, r.energies.behindPairs,
                   r.energies.behind, r.energies.prior);
     }

@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "BodyAndPrior.h"
+#include "PoseError.h"
 #include "RenderedBody.h"
 #include "body/BodyModelIO.h"
 #include "body/Kinematics.h"
@@ -17,13 +18,6 @@ namespace simulcap {
 namespace {
 
 class TrackingLoopOnRenders : public test::BodyAndPriorTest {};
-
-double mpjpeMm(const JointPositions& rest, const BodyPose& a, const BodyPose& b) {
-  const JointPositions ja = posedJoints(rest, a), jb = posedJoints(rest, b);
-  double s = 0;
-  for (int k = 0; k < kJointCount; ++k) s += (ja[k] - jb[k]).norm();
-  return 1e3 * s / kJointCount;
-}
 
 DepthObservation observe(const BodyModel& model, const BodyPose& pose, unsigned seed) {
   const Eigen::Matrix4d T = test::frontCamera();
@@ -45,7 +39,7 @@ TEST_F(TrackingLoopOnRenders, TracksAPerformanceFrameByFrame) {
   int n = 0;
   for (std::size_t f = 1; f < 91; ++f) {
     const FrameTrackRecord rec = loop.step(static_cast<int>(f), observe(model(), motion.frames[f], 100 + f));
-    const double e = mpjpeMm(rest, loop.pose(), motion.frames[f]);
+    const double e = 1e3 * test::poseMpjpe(rest, loop.pose(), motion.frames[f]);
     sum += e, ++n, worst = std::max(worst, e);
     EXPECT_LT(e, 15.0) << "frame " << f << (rec.failed ? " (failed)" : "");
   }
@@ -79,8 +73,8 @@ TEST_F(TrackingLoopOnRenders, DetectsAJumpFromTheEnergiesAndRecovers) {
   // last good pose to the millimetre), and the frames after it drift to ~60 mm: the
   // recovery is the weak part of the loop (issue 13, item 3).
   BodyTracker plain(model(), Eigen::VectorXd(), &prior(), BodyTrackParams{}, test::kinectCamera());
-  const double alone = mpjpeMm(rest, plain.track(obs, still).pose, jumped);
-  const double recovered = mpjpeMm(rest, loop.pose(), jumped);
+  const double alone = 1e3 * test::poseMpjpe(rest, plain.track(obs, still).pose, jumped);
+  const double recovered = 1e3 * test::poseMpjpe(rest, loop.pose(), jumped);
   std::printf("after a 40-degree, 0.25 m jump: tracked alone %.1f mm, with the recovery %.1f mm\n",
               alone, recovered);
   EXPECT_LT(recovered, 0.5 * alone);
