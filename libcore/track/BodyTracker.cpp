@@ -1,6 +1,7 @@
 #include "track/BodyTracker.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace simulcap {
@@ -10,9 +11,11 @@ namespace {
 PairGates gatesOf(const BodyTrackParams& p) {
   PairGates g;
   g.maxDistanceM = p.dataMaxDistanceM;
+  g.occludedM = p.dataOccludedM;
   g.minNormalCos = p.dataMinNormalCos;
   g.visibilityToleranceM = p.visibilityToleranceM;
   g.behindMarginM = p.behindMarginM;
+  g.behindMaxM = p.behindMaxM;
   g.behindSigmaM = p.behindSigmaM;
   g.behindSearchPx = p.behindSearchPx;
   return g;
@@ -37,11 +40,34 @@ BodyTracker::BodyTracker(const BodyModel& model, const Eigen::VectorXd& shape,
       raster_(camera, culled()) {
   cameraMesh_.faces = model.faces;
   cameraMesh_.vertices.resize(model.templateVertices.size());
+  hasShapeSpace_ = model.shapeCount() > 0 && !model.shapeDirs.isZero(0.0f);
+  dominantJoint_.resize(model.vertexCount());
+  for (int i = 0; i < model.vertexCount(); ++i) {
+    int best = 0;
+    for (int j = 1; j < kMaxInfluences; ++j) {
+      if (model.skinWeights[i][j] > model.skinWeights[i][best]) best = j;
+    }
+    dominantJoint_[i] = model.skinJoints[i][best];
+  }
+}
+
+std::vector<int> BodyTracker::withUnobserved(std::vector<int> frozen) const {
+  if (params_.minObservedPairs <= 0) return frozen;
+  std::array<int, kJointCount> count{};
+  for (const DataPair& p : data_) ++count[dominantJoint_[p.vertex]];
+  for (int k = kJointCount - 1; k > 0; --k) count[kJointParents[k]] += count[k];  // children last
+  for (int k = 1; k < kJointCount; ++k) {
+    if (count[k] < params_.minObservedPairs &&
+        std::find(frozen.begin(), frozen.end(), k) == frozen.end()) {
+      frozen.push_back(k);
+    }
+  }
+  return frozen;
 }
 
 void BodyTracker::linearise(const DepthObservation& obs, const BodyPose& pose) {
   pose_ = pose;
-  skinBody(skin_, pose, shape_, ws_, kSkinPoseJacobian);
+  skinBody(skin_, pose, shape_, ws_, skinOutputs_);
   const int n = skin_.vertexCount;
   const Eigen::Matrix3d R = obs.worldToMain.topLeftCorner<3, 3>();
   const Eigen::Vector3d t = obs.worldToMain.topRightCorner<3, 1>();
@@ -54,24 +80,41 @@ void BodyTracker::linearise(const DepthObservation& obs, const BodyPose& pose) {
   const RasterBuffers& zb = raster_.render(cameraMesh_);
   const PairGates gates = gatesOf(params_);
   data_ = findDataPairs(obs, ws_.vertices, normals_, zb.depth, gates, &visible_);
+  depthToModelBegin_ = data_.size();
+  sampledPixels_ = 0;
   if (params_.depthToModelStep > 0) {
+    const int step = params_.depthToModelStep;
+    for (int v = 0; v < obs.camera.height; v += step)
+      for (int u = 0; u < obs.camera.width; u += step) sampledPixels_ += obs.valid(static_cast<long>(v) * obs.camera.width + u);
     const std::vector<DataPair> back =
         findDepthToModelPairs(obs, ws_.vertices, normals_, gates, params_.depthToModelStep);
     data_.insert(data_.end(), back.begin(), back.end());
   }
-  behind_ = findBehindPairs(obs, ws_.vertices, gates);
+  behind_ = findBehindPairs(obs, ws_.vertices, normals_, gates);
+}
+
+double BodyTracker::dataResidual(const DataPair& p) const {
+  return p.normal.dot(ws_.vertex(p.vertex) - p.point);
 }
 
 BodyTrackEnergies BodyTracker::energiesOfPairs() const {
   BodyTrackEnergies e;
   for (const DataPair& p : data_) {
-    e.data += huber(p.normal.dot(ws_.vertex(p.vertex) - p.point), params_.robustScaleM);
+    e.data += huber(dataResidual(p), params_.robustScaleM);
   }
   for (const BehindPair& p : behind_) e.behind += (ws_.vertex(p.vertex) - p.target).squaredNorm();
   if (prior_) e.prior = prior_->energy(prior_->select(pose_));
   e.dataPairs = static_cast<int>(data_.size());
   e.behindPairs = static_cast<int>(behind_.size());
   e.visibleVertices = visible_;
+  if (sampledPixels_ > 0) {
+    int explained = 0;
+    for (std::size_t k = depthToModelBegin_; k < data_.size(); ++k) {
+      const Eigen::Vector3d d = ws_.vertex(data_[k].vertex) - data_[k].point;
+      explained += d.norm() < 2 * params_.explainedM && std::abs(data_[k].normal.dot(d)) < params_.explainedM;
+    }
+    e.explainedShare = static_cast<double>(explained) / sampledPixels_;
+  }
   return e;
 }
 
@@ -87,7 +130,7 @@ BodyPose BodyTracker::iterate(const DepthObservation& obs, BodyPose pose,
     linearise(obs, pose);
     ne.setZero();
     for (const DataPair& p : data_) {
-      const double e = p.normal.dot(ws_.vertex(p.vertex) - p.point);
+      const double e = dataResidual(p);
       double w = 1.0;
       huber(e, params_.robustScaleM, &w);
       ne.addPointRow(skin_, ws_, p.vertex, p.normal, e, params_.lambdaData * w);
@@ -105,7 +148,7 @@ BodyPose BodyTracker::iterate(const DepthObservation& obs, BodyPose pose,
       posePriorRows(*prior_, lin, k, r, J);
       ne.addDense(r, J, params_.lambdaPrior);
     }
-    const PoseVector x = ne.solve(params_.damping, frozen);
+    const PoseVector x = ne.solve(params_.damping, withUnobserved(frozen));
     pose = lin.apply(x.data());
   }
   return pose;
@@ -137,12 +180,13 @@ BodyTrackResult BodyTracker::fit(const DepthObservation& obs, const BodyPose& st
   }
   BodyPose pose;
   {
-    struct Restore {  // the wider gate for the root stage only, also on an exception
+    struct Restore {  // the wider gates for the root stage only, also on an exception
       BodyTrackParams& params;
       const BodyTrackParams keep;
       ~Restore() { params = keep; }
     } restore{params_, params_};
     params_.dataMaxDistanceM = std::max(params_.dataMaxDistanceM, params_.coarseMaxDistanceM);
+    params_.behindMaxM = std::max(params_.behindMaxM, params_.coarseMaxDistanceM);
     pose = iterate(obs, start, frozenJoints(params_, notRoot));
   }
   pose = iterate(obs, pose, frozenJoints(params_, notTorso));
@@ -152,6 +196,42 @@ BodyTrackResult BodyTracker::fit(const DepthObservation& obs, const BodyPose& st
   result.iterations = (2 + rounds) * params_.icpIterations;
   result.energies = evaluate(obs, pose);
   return result;
+}
+
+void BodyTracker::shapeStep(const DepthObservation& obs, const BodyPose& pose) {
+  const int S = skin_.shapeCount;
+  if (shape_.size() != S) shape_ = Eigen::VectorXd::Zero(S);
+  struct Restore {  // the shape Jacobian for this step only, also on an exception
+    unsigned& outputs;
+    ~Restore() { outputs = kSkinPoseJacobian; }
+  } restore{skinOutputs_};
+  skinOutputs_ = kSkinAllJacobians;
+  linearise(obs, pose);
+  Eigen::MatrixXd H = params_.lambdaShape * Eigen::MatrixXd::Identity(S, S);
+  Eigen::VectorXd g = params_.lambdaShape * shape_;
+  for (const DataPair& p : data_) {
+    const double e = dataResidual(p);
+    double w = 1.0;
+    huber(e, params_.robustScaleM, &w);
+    const Eigen::RowVectorXd row = p.normal.transpose() * ws_.vertexShapeJacobian(p.vertex);
+    H.noalias() += params_.lambdaData * w * row.transpose() * row;
+    g.noalias() += params_.lambdaData * w * e * row.transpose();
+  }
+  shape_ -= H.ldlt().solve(g);
+  shape_ = shape_.cwiseMax(-params_.shapeLimitSd).cwiseMin(params_.shapeLimitSd);
+}
+
+BodyTrackResult BodyTracker::fitWithShape(const DepthObservation& obs, const BodyPose& start,
+                                          int rounds) {
+  BodyTrackResult r = fit(obs, start, rounds);
+  if (!hasShapeSpace_) return r;
+  for (int a = 0; a < params_.shapeAlternations; ++a) {
+    for (int it = 0; it < params_.shapeIterations; ++it) shapeStep(obs, r.pose);
+    r.pose = iterate(obs, r.pose, frozenJoints(params_));
+    r.iterations += params_.shapeIterations + params_.icpIterations;
+  }
+  r.energies = evaluate(obs, r.pose);
+  return r;
 }
 
 }  // namespace simulcap

@@ -31,6 +31,10 @@ struct BodyTrackEnergies {
   double data = 0, behind = 0, prior = 0;
   int dataPairs = 0, behindPairs = 0;
   int visibleVertices = 0;
+  /// Share of the sampled person depth pixels (every depthToModelStep-th) that a body
+  /// vertex explains: a depth-to-model pair within explainedM (point and plane); 1 when
+  /// depth-to-model pairs are off. A track off the person leaves depth unexplained.
+  double explainedShare = 1.0;
 };
 
 struct BodyTrackResult {
@@ -54,6 +58,17 @@ class BodyTracker {
   /// image and pulls it into a twist unless the torso is placed first (measured: 3 of 9
   /// perturbed starts stuck at 20-40 mm without the first two stages, none of those with).
   BodyTrackResult fit(const DepthObservation& obs, const BodyPose& start, int rounds = 2);
+  /// @brief The first-frame initialisation with shape (issue 13 item 2): fit() from
+  /// @p start, then @p alternations times: shapeIterations Gauss-Newton steps on the shape
+  /// coefficients with the pose held (data pairs and the Gaussian shape prior
+  /// lambda_shape |beta|^2, beta in population sd), then track() of the pose. The shape
+  /// found stays the tracker's (shape()). Without shape blend shapes (a personalised body)
+  /// it is fit() alone.
+  BodyTrackResult fitWithShape(const DepthObservation& obs, const BodyPose& start, int rounds = 2);
+  /// @brief The shape coefficients the tracker skins with (empty = the template).
+  const Eigen::VectorXd& shape() const { return shape_; }
+  /// @brief True if the body has shape blend shapes to estimate.
+  bool hasShapeSpace() const { return hasShapeSpace_; }
   /// @brief The terms at @p pose (skins, renders, searches; no step).
   BodyTrackEnergies evaluate(const DepthObservation& obs, const BodyPose& pose);
 
@@ -64,13 +79,23 @@ class BodyTracker {
   const SkinningWorkspace& workspace() const { return ws_; }
   /// @brief The world-frame vertex normals of the last skinning.
   const std::vector<double>& vertexNormals() const { return normals_; }
+  /// @brief The data pairs of the last skinning (model-to-depth, then depth-to-model).
+  const std::vector<DataPair>& dataPairs() const { return data_; }
 
  private:
   /// @brief Skins @p pose with levers, renders, searches the pairs into members.
   void linearise(const DepthObservation& obs, const BodyPose& pose);
   BodyTrackEnergies energiesOfPairs() const;
+  /// @brief n_u . (v - u) at the last skinning.
+  double dataResidual(const DataPair& p) const;
   /// @brief icpIterations steps with the increments of @p frozen held at 0.
   BodyPose iterate(const DepthObservation& obs, BodyPose pose, const std::vector<int>& frozen);
+  /// @brief One Gauss-Newton step on the shape at @p pose (pairs recomputed).
+  void shapeStep(const DepthObservation& obs, const BodyPose& pose);
+  /// @brief @p frozen plus every joint whose subtree's vertices (by dominant skinning
+  /// weight) hold fewer than minObservedPairs of the current data pairs: a limb the depth
+  /// does not see keeps its angles instead of drifting to the prior's mode.
+  std::vector<int> withUnobserved(std::vector<int> frozen) const;
 
   BodyTrackParams params_;
   const PosePrior* prior_;
@@ -80,7 +105,12 @@ class BodyTracker {
   TriMesh cameraMesh_;
   Rasterizer raster_;
   std::vector<double> normals_;
+  std::vector<int> dominantJoint_;
+  unsigned skinOutputs_ = kSkinPoseJacobian;
+  bool hasShapeSpace_ = false;  ///< per vertex: the joint of its largest skinning weight
   std::vector<DataPair> data_;
+  std::size_t depthToModelBegin_ = 0;  ///< data_[depthToModelBegin_..] are depth-to-model
+  int sampledPixels_ = 0;              ///< valid depth pixels on the depth-to-model grid
   std::vector<BehindPair> behind_;
   BodyPose pose_;
   int visible_ = 0;

@@ -21,15 +21,28 @@ struct BodyTrackParams {
   std::vector<double> lambdaBehind{1.0, 1.0, 1.0, 10.0, 10.0, 10.0};
   double behindSigmaM = 0.005;     ///< Eq. 2's sigma: target depth behind the observation
   double behindMarginM = 0.005;    ///< a vertex in front of the depth by more interpenetrates
+  double behindMaxM = 0.04;        ///< ... and by no more than this (else misplaced part)
   int behindSearchPx = 2;          ///< u_c: nearest depth point in this window around v_b
   double dataMaxDistanceM = 0.20;  ///< projective pairs farther apart are dropped
+  double dataOccludedM = 0.05;     ///< ... and those with the vertex this far behind the depth
   double coarseMaxDistanceM = 0.5; ///< the data gate of fit()'s root stage (a wider search)
   double dataMinNormalCos = 0.7;   ///< ... and those whose normals differ by more than 45 deg
   double robustScaleM = 0.01;      ///< Huber scale of the point-to-plane residual
+  /// A depth pixel is explained by a vertex within this of its plane (and twice this of it).
+  double explainedM = 0.03;
   int depthToModelStep = 2;        ///< depth-to-model pairs every this many pixels (0 = none)
   double visibilityToleranceM = 0.01;  ///< a vertex is visible within this of the z-buffer
   double damping = 1e-6;           ///< Levenberg: H_ii += damping * H_ii + 1e-12
-  bool freezeHands = true;         ///< the hands are outside the prior: no increment
+  /// A joint whose subtree holds fewer data pairs than this gets no increment (0 = off).
+  int minObservedPairs = 20;
+  bool freezeHands = true;
+  /// Shape initialisation (fitWithShape): the Gaussian prior's weight on |beta|^2 (beta in
+  /// population sd, against the data's m^2), the Gauss-Newton steps per alternation, the
+  /// alternations with the pose, and the clamp of each coefficient.
+  double lambdaShape = 0.01;
+  int shapeIterations = 3;
+  int shapeAlternations = 3;
+  double shapeLimitSd = 3.0;         ///< the hands are outside the prior: no increment
 
   static BodyTrackParams fromConfig(const Config& config);
   /// @brief lambda_behind of ICP iteration @p it (0-based; the last value repeats).

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "base/Error.h"
+#include "base/Json.h"
 #include "body/Kinematics.h"
 #include "config/Config.h"
 
@@ -13,13 +14,13 @@ namespace simulcap {
 
 const char* const kFrameTableHeader =
     "frame,e_data_m2,e_behind_m2,e_prior,data_pairs,behind_pairs,visible_vertices,"
-    "data_rms_m,iterations,failed,recovered,ms\n";
+    "data_rms_m,explained_share,iterations,failed,recovered,ms\n";
 
 std::string frameTableRow(const FrameTrackRecord& rec, double ms) {
   char row[256];
-  std::snprintf(row, sizeof row, "%d,%.6e,%.6e,%.3f,%d,%d,%d,%.6f,%d,%d,%d,%.1f\n", rec.frame,
+  std::snprintf(row, sizeof row, "%d,%.6e,%.6e,%.3f,%d,%d,%d,%.6f,%.4f,%d,%d,%d,%.1f\n", rec.frame,
                 rec.energies.data, rec.energies.behind, rec.energies.prior, rec.energies.dataPairs,
-                rec.energies.behindPairs, rec.energies.visibleVertices, rec.dataRms(),
+                rec.energies.behindPairs, rec.energies.visibleVertices, rec.dataRms(), rec.energies.explainedShare,
                 rec.iterations, rec.failed ? 1 : 0, rec.recovered ? 1 : 0, ms);
   return row;
 }
@@ -32,6 +33,11 @@ TrackFailureParams TrackFailureParams::fromConfig(const Config& c) {
   p.history = c.get<int>("track.failure_history");
   p.recoveryRounds = c.get<int>("track.recovery_rounds");
   p.velocity = c.get<double>("track.prediction_velocity");
+  p.explainedShare = c.get<double>("track.failure_explained_share");
+  p.explainedDrop = c.get<double>("track.failure_explained_drop");
+  p.holdWhenLost = c.get<bool>("track.hold_when_lost");
+  p.searchAlways = c.get<bool>("track.recovery_search_always");
+  p.searchYawsDeg = c.get<std::vector<double>>("track.recovery_search_yaws_deg");
   const std::string problem = p.validate();
   if (!problem.empty()) throw UsageError("config: " + problem);
   return p;
@@ -43,6 +49,11 @@ std::string TrackFailureParams::validate() const {
   if (!std::isfinite(priorEnergy)) return "track.failure_prior must be finite";
   if (history < 1) return "track.failure_history must be >= 1";
   if (recoveryRounds < 0) return "track.recovery_rounds must be >= 0";
+  if (!(explainedShare >= 0 && explainedShare <= 1)) return "track.failure_explained_share must lie in [0, 1]";
+  if (!(explainedDrop > 0 && explainedDrop <= 1)) return "track.failure_explained_drop must lie in (0, 1]";
+  for (double y : searchYawsDeg) {
+    if (!std::isfinite(y)) return "track.recovery_search_yaws_deg must be finite";
+  }
   if (!(velocity >= 0 && velocity <= 1)) return "track.prediction_velocity must lie in [0, 1]";
   return "";
 }
@@ -54,6 +65,7 @@ void BodyTrackingLoop::reset(const BodyPose& pose) {
   current_ = lastGood_ = pose;
   hasPrevious_ = false;
   recentRms_.clear();
+  recentExplained_.clear();
 }
 
 BodyPose BodyTrackingLoop::predict(const BodyPose& previous, const BodyPose& current,
@@ -69,14 +81,33 @@ BodyPose BodyTrackingLoop::predict(const BodyPose& previous, const BodyPose& cur
   return p;
 }
 
+namespace {
+
+double median(const std::deque<double>& values) {
+  std::vector<double> sorted(values.begin(), values.end());
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  return sorted[sorted.size() / 2];
+}
+
+}  // namespace
+
+BodyPose BodyTrackingLoop::turnedAboutVertical(const BodyPose& pose, double yawRad) {
+  BodyPose p = pose;  // the root turns about its own posed position: translation unchanged
+  p.rotations[0] = matrixToAxisAngle(axisAngleToMatrix(Eigen::Vector3d(0, yawRad, 0)) *
+                                     axisAngleToMatrix(pose.rotations[0]));
+  return p;
+}
+
+double BodyTrackingLoop::searchScore(const BodyTrackEnergies& e) { return 1.0 - e.explainedShare; }
+
 bool BodyTrackingLoop::looksFailed(const BodyTrackEnergies& e) const {
+  if (e.explainedShare < params_.explainedShare) return true;
   if (e.visibleVertices > 0 && e.behindPairs > params_.behindShare * e.visibleVertices) return true;
   if (e.prior > params_.priorEnergy) return true;
   if (e.dataPairs == 0) return true;
   if (recentRms_.empty()) return false;
-  std::vector<double> sorted(recentRms_.begin(), recentRms_.end());
-  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-  return std::sqrt(e.data / e.dataPairs) > params_.dataRatio * sorted[sorted.size() / 2];
+  if (e.explainedShare < median(recentExplained_) - params_.explainedDrop) return true;
+  return std::sqrt(e.data / e.dataPairs) > params_.dataRatio * median(recentRms_);
 }
 
 FrameTrackRecord BodyTrackingLoop::step(int frame, const DepthObservation& obs) {
@@ -90,13 +121,40 @@ FrameTrackRecord BodyTrackingLoop::step(int frame, const DepthObservation& obs) 
     ++failures_;
     BodyTrackResult again = tracker_.fit(obs, lastGood_, params_.recoveryRounds);
     rec.iterations += again.iterations;
-    if (!looksFailed(again.energies)) {
+    bool passed = !looksFailed(again.energies);
+    // Nothing passing: the least bad of the tracked pose, the recovery, the turned fits
+    // and the held last good pose (by searchScore) carries the frame.
+    BodyTrackResult fallback = r;
+    auto consider = [&](const BodyTrackResult& c) {
+      if (searchScore(c.energies) < searchScore(fallback.energies)) fallback = c;
+    };
+    consider(again);
+    if (!passed || params_.searchAlways) {  // the wider search: the best passing result kept
+      double best = passed ? searchScore(again.energies) : 0.0;
+      for (double yaw : params_.searchYawsDeg) {
+        const BodyTrackResult turned =
+            tracker_.fit(obs, turnedAboutVertical(lastGood_, yaw * M_PI / 180.0), params_.recoveryRounds);
+        rec.iterations += turned.iterations;
+        consider(turned);
+        if (looksFailed(turned.energies)) continue;
+        const double score = searchScore(turned.energies);
+        if (!passed || score < best) again = turned, best = score, passed = true;
+      }
+    }
+    if (passed) {
       rec.recovered = true;
       ++recoveries_;
       r = again;
-    } else {  // lost: hold the last good pose rather than follow a wrong fit away
+    } else if (params_.holdWhenLost) {  // lost: hold the last good pose
       r.pose = lastGood_;
       r.energies = tracker_.evaluate(obs, lastGood_);
+    } else {
+      BodyTrackResult held;
+      held.pose = lastGood_;
+      held.energies = tracker_.evaluate(obs, lastGood_);
+      consider(held);
+      r.pose = fallback.pose;
+      r.energies = fallback.energies;
     }
   }
   rec.energies = r.energies;
@@ -106,9 +164,112 @@ FrameTrackRecord BodyTrackingLoop::step(int frame, const DepthObservation& obs) 
   if (!rec.failed || rec.recovered) {
     lastGood_ = current_;
     recentRms_.push_back(rec.dataRms());
+    recentExplained_.push_back(rec.energies.explainedShare);
     while (static_cast<int>(recentRms_.size()) > params_.history) recentRms_.pop_front();
+    while (static_cast<int>(recentExplained_.size()) > params_.history) recentExplained_.pop_front();
   }
   return rec;
+}
+
+TrackingLoopState BodyTrackingLoop::state() const {
+  TrackingLoopState s;
+  s.previous = previous_;
+  s.current = current_;
+  s.lastGood = lastGood_;
+  s.hasPrevious = hasPrevious_;
+  s.recentRms.assign(recentRms_.begin(), recentRms_.end());
+  s.recentExplained.assign(recentExplained_.begin(), recentExplained_.end());
+  s.failures = failures_;
+  s.recoveries = recoveries_;
+  return s;
+}
+
+void BodyTrackingLoop::restore(const TrackingLoopState& s) {
+  previous_ = s.previous;
+  current_ = s.current;
+  lastGood_ = s.lastGood;
+  hasPrevious_ = s.hasPrevious;
+  recentRms_.assign(s.recentRms.begin(), s.recentRms.end());
+  recentExplained_.assign(s.recentExplained.begin(), s.recentExplained.end());
+  failures_ = s.failures;
+  recoveries_ = s.recoveries;
+}
+
+namespace {
+
+OrderedJson poseJson(const BodyPose& p) {
+  const Eigen::Matrix<double, 75, 1> v = p.toVector();
+  return OrderedJson(std::vector<double>(v.data(), v.data() + 75));
+}
+
+BodyPose poseFromJson(const OrderedJson& j, const char* key, const std::filesystem::path& file) {
+  const std::vector<double> v = jsonField<std::vector<double>>(j, key, file);
+  if (v.size() != 75) throw InputError(file, std::string(key) + ": expected 75 numbers");
+  Eigen::Matrix<double, 75, 1> x;
+  for (int i = 0; i < 75; ++i) {
+    if (!std::isfinite(v[i])) throw InputError(file, std::string(key) + ": not finite");
+    x[i] = v[i];
+  }
+  return BodyPose::fromVector(x);
+}
+
+OrderedJson stateJson(const TrackingLoopState& s) {
+  OrderedJson j;
+  j["previous"] = poseJson(s.previous);
+  j["current"] = poseJson(s.current);
+  j["last_good"] = poseJson(s.lastGood);
+  j["has_previous"] = s.hasPrevious;
+  j["recent_data_rms"] = s.recentRms;
+  j["recent_explained"] = s.recentExplained;
+  j["failures"] = s.failures;
+  j["recoveries"] = s.recoveries;
+  return j;
+}
+
+TrackingLoopState stateFromJson(const OrderedJson& j, const std::filesystem::path& file) {
+  TrackingLoopState s;
+  s.previous = poseFromJson(j, "previous", file);
+  s.current = poseFromJson(j, "current", file);
+  s.lastGood = poseFromJson(j, "last_good", file);
+  s.hasPrevious = jsonField<bool>(j, "has_previous", file);
+  s.recentRms = jsonField<std::vector<double>>(j, "recent_data_rms", file);
+  s.recentExplained = jsonField<std::vector<double>>(j, "recent_explained", file);
+  s.failures = jsonField<int>(j, "failures", file);
+  s.recoveries = jsonField<int>(j, "recoveries", file);
+  return s;
+}
+
+}  // namespace
+
+void writeTrackingCheckpoint(const std::filesystem::path& path, const TrackingCheckpoint& c) {
+  OrderedJson j;
+  j["next_frame"] = c.nextFrame;
+  j["loop"] = stateJson(c.loop);
+  j["poses"] = OrderedJson::array();
+  for (const BodyPose& p : c.poses) j["poses"].push_back(poseJson(p));
+  j["rows"] = c.rows;
+  writeJsonAtomic(path, j);
+}
+
+TrackingCheckpoint readTrackingCheckpoint(const std::filesystem::path& path) {
+  const OrderedJson j = readJsonFile(path);
+  TrackingCheckpoint c;
+  c.nextFrame = jsonField<int>(j, "next_frame", path);
+  if (!j.contains("loop") || !j.contains("poses") || !j["poses"].is_array() || !j.contains("rows") ||
+      !j["rows"].is_array()) {
+    throw InputError(path, "missing loop, poses or rows");
+  }
+  c.loop = stateFromJson(j["loop"], path);
+  for (const OrderedJson& p : j["poses"]) {
+    OrderedJson wrapped;
+    wrapped["pose"] = p;
+    c.poses.push_back(poseFromJson(wrapped, "pose", path));
+  }
+  for (const OrderedJson& r : j["rows"]) {
+    if (!r.is_string()) throw InputError(path, "a row that is not a string");
+    c.rows.push_back(r.get<std::string>());
+  }
+  return c;
 }
 
 }  // namespace simulcap

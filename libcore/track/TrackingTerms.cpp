@@ -138,6 +138,7 @@ std::vector<DataPair> findDataPairs(const DepthObservation& obs, const std::vect
       if ((v - u).norm() > gates.maxDistanceM) continue;
       const Eigen::Vector3d nv(normals[3 * i], normals[3 * i + 1], normals[3 * i + 2]);
       if (nv.dot(nu) < gates.minNormalCos) continue;
+      if (nu.dot(v - u) < -gates.occludedM) continue;  // behind the surface: hidden by it
       pairs.push_back({i, u, nu});
     }
     shown += count;
@@ -262,6 +263,7 @@ std::vector<DataPair> findDepthToModelPairs(const DepthObservation& obs,
 
 std::vector<BehindPair> findBehindPairs(const DepthObservation& obs,
                                         const std::vector<double>& vertices,
+                                        const std::vector<double>& normals,
                                         const PairGates& gates) {
   const int n = static_cast<int>(vertices.size() / 3), r = gates.behindSearchPx;
   return gatherBlocks<BehindPair>(n, 1024, [&](int begin, int end, std::vector<BehindPair>& pairs) {
@@ -287,7 +289,10 @@ std::vector<BehindPair> findBehindPairs(const DepthObservation& obs,
     // not merely of the depth at its own pixel: a vertex on a limb's rim may round onto the
     // pixel of the part behind it.
     const Eigen::Vector3d u = obs.smoothPoints[best].cast<double>(), nu = obs.normals[best].cast<double>();
-    if (!(nu.dot(v - u) > gates.behindMarginM)) continue;
+    const double front = nu.dot(v - u);
+    if (!(front > gates.behindMarginM) || front > gates.behindMaxM) continue;
+    const Eigen::Vector3d nv(normals[3 * i], normals[3 * i + 1], normals[3 * i + 2]);
+    if (nv.dot(nu) < gates.minNormalCos) continue;  // not the surface u lies on
     pairs.push_back({i, u - nu * gates.behindSigmaM});
   }
   });

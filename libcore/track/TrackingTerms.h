@@ -74,9 +74,11 @@ struct BehindPair {
 /// @brief Gates of the searches (from BodyTrackParams).
 struct PairGates {
   double maxDistanceM = 0.10;
+  double occludedM = 0.10;
   double minNormalCos = 0.5;
   double visibilityToleranceM = 0.01;
   double behindMarginM = 0.005;
+  double behindMaxM = 0.04;
   double behindSigmaM = 0.005;
   int behindSearchPx = 2;
 };
@@ -84,7 +86,10 @@ struct PairGates {
 /// @brief Projective data pairs: every vertex of @p vertices (world, 3n) that the z-buffer
 /// @p zbuffer (camera depth per pixel, 0 = nothing; the posed surface rendered from the
 /// main camera) shows, paired with the depth point at its pixel when within the distance
-/// and normal gates (@p normals: the vertices' world normals, 3n). @p visible, if not null,
+/// and normal gates (@p normals: the vertices' world normals, 3n) and not behind the
+/// depth point's plane by more than occludedM (the body seen through clothes lies under a
+/// thicker observed surface, which hides parts of it that the body alone shows, e.g. the
+/// far arm at a side view: paired, they would be pulled out of hiding). @p visible, if not null,
 /// receives the number of vertices the z-buffer shows (with depth at their pixel or not).
 std::vector<DataPair> findDataPairs(const DepthObservation& obs, const std::vector<double>& vertices,
                                     const std::vector<double>& normals,
@@ -104,9 +109,17 @@ std::vector<DataPair> findDepthToModelPairs(const DepthObservation& obs,
 /// margin in front of it (nearer the camera than the depth) whose nearest depth point u
 /// within behindSearchPx of its pixel also has it more than the margin in front of its
 /// plane (n_u . (v - u) > margin; a vertex on a limb's rim may round onto the pixel of the
-/// part behind it): target u - n_u sigma.
+/// part behind it), and by no more than behindMaxM (farther in front, the vertex belongs
+/// to a part misplaced over another, e.g. an arm over the torso at a side view: pulling it
+/// back along the ray would push it into that part, so that is left to the data term):
+/// target u - n_u sigma. Only vertices whose normal @p normals (world, 3n) passes the data
+/// term's normal gate against n_u: the body poking through the surface it lies under, not
+/// the rim of a limb hanging in front of another part (at a side view, the near arm's rim
+/// over the torso; pulled back along the ray, it dragged the upper body 46 mm off a bare
+/// body's true pose in 5 frames).
 std::vector<BehindPair> findBehindPairs(const DepthObservation& obs,
                                         const std::vector<double>& vertices,
+                                        const std::vector<double>& normals,
                                         const PairGates& gates);
 
 /// @brief Huber rho(e) and its IRLS weight rho'(e) / (2 e).

@@ -33,7 +33,9 @@ int main(int argc, char** argv) {
       "to fine from the A-pose standing on the floor under the person, facing the camera. "
       "Writes poses.json (world frame, first_frame), body.body (the body used), joints.json "
       "(main camera, the format of gt/joints.json), floor.json, frames.csv (per frame: each "
-      "term, pairs, failures, milliseconds) and preview PNGs of the body over the depth.";
+      "term, pairs, explained share, failures, milliseconds) and preview PNGs of the body over "
+      "the depth. The loop's state is checkpointed every track.checkpoint_every frames: a "
+      "killed run started again with the same arguments resumes to the same files.";
   spec.configSections = {"depth", "floor", "person", "track"};  // saved in stage.json
   spec.positional("SEQ", "the RGBD sequence folder");
   spec.option("body", "FILE.body", "body model (default: the generated default body)");
@@ -96,16 +98,45 @@ int main(int argc, char** argv) {
     JointTrack joints;
     joints.names.assign(kJointNames.begin(), kJointNames.end());
     joints.firstFrame = range.first;
-    std::string csv = kFrameTableHeader;
+    std::vector<std::string> rows;  // frames.csv after its header
     const std::vector<int> previewFrames = [&] {
       std::vector<int> f;
       for (int i : evenlySpacedFrames(range.size(), 4)) f.push_back(range.first + i);
       return f;
     }();
+    // Resume: the loop's state, the poses and the table rows up to the newest checkpoint.
+    const int checkpointEvery = config.get<int>("track.checkpoint_every");
+    if (checkpointEvery < 0) throw UsageError("config: track.checkpoint_every must be >= 0");
+    const fs::path checkpoint = out.checkpointDir() / "track.json";
+    int start = range.first;
+    auto addJoints = [&](const BodyPose& pose) {
+      std::array<Eigen::Vector3d, 24> main;
+      const JointPositions w = posedJoints(*poses.restJoints, pose);
+      for (int k = 0; k < kJointCount; ++k) {
+        main[k] = world.worldToMain.topLeftCorner<3, 3>() * w[k] + world.worldToMain.topRightCorner<3, 1>();
+      }
+      joints.frames.push_back(main);
+    };
+    if (fs::is_regular_file(checkpoint)) {
+      TrackingCheckpoint c = readTrackingCheckpoint(checkpoint);
+      if (c.nextFrame <= range.first || c.nextFrame > range.end ||
+          static_cast<int>(c.poses.size()) != c.nextFrame - range.first || c.rows.size() != c.poses.size()) {
+        throw InputError(checkpoint, "does not match the frame range");
+      }
+      start = c.nextFrame;
+      loop.restore(c.loop);
+      rows = std::move(c.rows);
+      for (const BodyPose& p : c.poses) {
+        poses.frames.push_back(p);
+        addJoints(p);
+      }
+      logInfo("track-body: resuming at frame " + std::to_string(start));
+    }
     {
       auto step = ctx.step("track");
       Progress progress("track-body", range.size());
-      for (int f = range.first; f < range.end; ++f) {
+      progress.setDone(start - range.first);
+      for (int f = start; f < range.end; ++f) {
         const auto t0 = std::chrono::steady_clock::now();
         const cv::Mat depth = f == range.first ? firstDepth : seq.readDepthMetres(f);
         PersonMask person;
@@ -128,22 +159,22 @@ int main(int argc, char** argv) {
         const double ms =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
         poses.frames.push_back(loop.pose());
-        std::array<Eigen::Vector3d, 24> main;
-        const JointPositions w = posedJoints(*poses.restJoints, loop.pose());
-        for (int k = 0; k < kJointCount; ++k) {
-          main[k] = world.worldToMain.topLeftCorner<3, 3>() * w[k] + world.worldToMain.topRightCorner<3, 1>();
-        }
-        joints.frames.push_back(main);
+        addJoints(loop.pose());
         rec.frame = f;
-        csv += frameTableRow(rec, ms);
+        rows.push_back(frameTableRow(rec, ms));
         if (std::find(previewFrames.begin(), previewFrames.end(), f) != previewFrames.end()) {
           const cv::Mat png = trackPreview(depth, camera, world.worldToMain,
                                            posedBodyMesh(model, loop.pose(), Eigen::VectorXd()));
           out.write("preview_" + frameFileName(f, ".png"), [&](const fs::path& t) { writePng(t, png); });
         }
+        if (checkpointEvery > 0 && (f - range.first + 1) % checkpointEvery == 0 && f + 1 < range.end) {
+          writeTrackingCheckpoint(checkpoint, {f + 1, loop.state(), poses.frames, rows});
+        }
         progress.tick();
       }
     }
+    std::string csv = kFrameTableHeader;
+    for (const std::string& row : rows) csv += row;
     logInfo("track-body: " + std::to_string(loop.failures()) + " failures, " +
             std::to_string(loop.recoveries()) + " recovered");
     out.write("poses.json", [&](const fs::path& t) { writePoseSequence(t, poses); });

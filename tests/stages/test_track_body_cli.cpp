@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <sstream>
 
 #include "CliTest.h"
 #include "base/Files.h"
@@ -29,9 +30,11 @@ class TrackBodyCli : public test::CliTest {
 };
 
 TEST_F(TrackBodyCli, WritesPosesJointsFloorFramesAndPreviews) {
+  // The wide search off for time: the tiny sequence turns 16 degrees a frame and loses
+  // the track at its side views, where every failed frame would run 5 more fits.
   const RunResult r = run("track-body", {seq_.string(), "--body", (seq_ / "gt/body/model.body").string(),
-                                         "--frames", "turnaround", "--output", (tmp_ / "tb").string(),
-                                         "--quiet"});
+                                         "--frames", "turnaround", "--set", "track.recovery_search_yaws_deg=[]",
+                                         "--output", (tmp_ / "tb").string(), "--quiet"});
   ASSERT_EQ(r.code, 0) << r.err;
   const RgbdSequence seq = RgbdSequence::open(seq_);
   const FrameRange range = *seq.turnaround();
@@ -62,6 +65,41 @@ TEST_F(TrackBodyCli, WritesPosesJointsFloorFramesAndPreviews) {
     double sum = 0;
     for (int k = 0; k < 24; ++k) sum += (joints.frames[i][k] - seq.gtJoints()[range.first + i][k]).norm();
     EXPECT_LT(sum / 24, 0.04) << "frame " << range.first + i;
+  }
+}
+
+TEST_F(TrackBodyCli, AKilledRunResumesToTheSameFiles) {
+  // Checkpoints every 3 frames; killed after its second file (a preview, a third of the
+  // way), then run again: the same files as the uninterrupted run, frames.csv but its
+  // milliseconds column.
+  auto args = [&](const std::string& dir) {
+    return std::vector<std::string>{seq_.string(), "--body", (seq_ / "gt/body/model.body").string(),
+                                    "--frames", "turnaround", "--set", "track.checkpoint_every=3",
+                                    "--set", "track.recovery_search_yaws_deg=[]",  // for time
+                                    "--output", (tmp_ / dir).string(), "--quiet"};
+  };
+  ASSERT_EQ(run("track-body", args("a")).code, 0);
+  const RunResult killed = run("track-body", args("b"), "SIMULCAP_ABORT_AFTER_WRITES=2");
+  EXPECT_NE(killed.code, 0);
+  ASSERT_TRUE(fs::is_regular_file(tmp_ / "b.partial/.checkpoint/track.json"));
+  const RunResult resumed = run("track-body", args("b"));
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  EXPECT_NE(readAll(tmp_ / "b/stage.json").find("\"resumed\": true"), std::string::npos);
+  const std::set<std::string> files = listing(tmp_ / "a");
+  EXPECT_EQ(listing(tmp_ / "b"), files);
+  auto withoutMs = [](const std::string& csv) {  // every line up to its last comma
+    std::string out;
+    std::istringstream in(csv);
+    for (std::string line; std::getline(in, line);) out += line.substr(0, line.rfind(',')) + "\n";
+    return out;
+  };
+  for (const std::string& f : files) {
+    if (f == "stage.json") continue;
+    if (f == "frames.csv") {
+      EXPECT_EQ(withoutMs(readAll(tmp_ / "a" / f)), withoutMs(readAll(tmp_ / "b" / f)));
+    } else {
+      EXPECT_TRUE(readAll(tmp_ / "a" / f) == readAll(tmp_ / "b" / f)) << f;
+    }
   }
 }
 

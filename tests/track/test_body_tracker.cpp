@@ -86,13 +86,12 @@ int countBelow(const std::vector<double>& v, double limit) {
   return static_cast<int>(std::count_if(v.begin(), v.end(), [&](double e) { return e < limit; }));
 }
 
-// Measured (this build): clean 3.1-3.5 mm for 8 of the 9 starts; one ends with the left
-// foot turned backwards behind the heel, where no data term sees it (11.5 mm). Noisy
-// 4.5-7.8 mm.
+// Measured (this build): clean 3.2-3.4 mm for all 9 starts (before the behind term's
+// normal gate, one ended with the left foot turned backwards behind the heel: 11.5 mm).
+// Noisy 4.0-7.5 mm.
 TEST_F(BodyTrackerOnRenders, RecoversThePoseOnCleanDepth) {
   const std::vector<double> e = recover(model(), prior(), false);
-  EXPECT_GE(countBelow(e, 5.0), 8);
-  EXPECT_EQ(countBelow(e, 15.0), 9);
+  EXPECT_EQ(countBelow(e, 5.0), 9);
 }
 
 TEST_F(BodyTrackerOnRenders, RecoversThePoseWithSensorNoise) {

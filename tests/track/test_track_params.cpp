@@ -32,6 +32,10 @@ TEST(TrackConfig, DefaultsFileMatchesTheStructDefaults) {
   EXPECT_EQ(t.visibilityToleranceM, d.visibilityToleranceM);
   EXPECT_EQ(t.damping, d.damping);
   EXPECT_EQ(t.freezeHands, d.freezeHands);
+  EXPECT_EQ(t.behindMaxM, d.behindMaxM);
+  EXPECT_EQ(t.dataOccludedM, d.dataOccludedM);
+  EXPECT_EQ(t.explainedM, d.explainedM);
+  EXPECT_EQ(t.minObservedPairs, d.minObservedPairs);
   const TrackFailureParams f = TrackFailureParams::fromConfig(c), fd;
   EXPECT_EQ(f.dataRatio, fd.dataRatio);
   EXPECT_EQ(f.behindShare, fd.behindShare);
@@ -39,6 +43,11 @@ TEST(TrackConfig, DefaultsFileMatchesTheStructDefaults) {
   EXPECT_EQ(f.history, fd.history);
   EXPECT_EQ(f.recoveryRounds, fd.recoveryRounds);
   EXPECT_EQ(f.velocity, fd.velocity);
+  EXPECT_EQ(f.explainedShare, fd.explainedShare);
+  EXPECT_EQ(f.explainedDrop, fd.explainedDrop);
+  EXPECT_EQ(f.searchYawsDeg, fd.searchYawsDeg);
+  EXPECT_EQ(f.searchAlways, fd.searchAlways);
+  EXPECT_EQ(f.holdWhenLost, fd.holdWhenLost);
   // The paper's schedule (Sec. 5): lambda_inter 1.0 for 3 iterations, 10.0 after.
   EXPECT_EQ(t.lambdaBehindAt(0), 1.0);
   EXPECT_EQ(t.lambdaBehindAt(3), 10.0);
@@ -87,6 +96,10 @@ TEST(TrackConfig, BadValuesNameTheirKey) {
   refused("track.lambda_behind=[]", "track.lambda_behind");
   refused("track.data_min_normal_cos=1.5", "track.data_min_normal_cos");
   refused("track.prediction_velocity=2.0", "track.prediction_velocity");
+  refused("track.behind_max_m=0.001", "track.behind_max_m");
+  refused("track.data_occluded_m=0", "track.data_occluded_m");
+  refused("track.min_observed_pairs=-1", "track.min_observed_pairs");
+  refused("track.failure_explained_share=1.5", "track.failure_explained_share");
   refused("floor.max_tilt_deg=95.0", "floor.max_tilt_deg");
   refused("person.rim_px=-1", "person.rim_px");
 }

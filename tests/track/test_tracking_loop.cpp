@@ -80,6 +80,54 @@ TEST_F(TrackingLoopOnRenders, DetectsAJumpFromTheEnergiesAndRecovers) {
   EXPECT_LT(recovered, 0.5 * alone);
 }
 
+TEST_F(TrackingLoopOnRenders, TheWideSearchRecoversATurnOfAThird) {
+  // The subject turns 120 degrees in place between two frames: the recovery from the last
+  // good pose alone ends far off (measured 359 mm); the fits from the last good pose turned
+  // about the vertical find it (12 mm). The wrong fit passes the check, so this needs the
+  // search on every failed frame (`recovery_search_always`, off by default: on the default
+  // sequences it traded unrecovered runs for a lower mean). A half turn is not even
+  // detected: the back of the body explains the depth as well as its front.
+  const JointPositions rest = bodyRestJoints(model());
+  BodyTracker tracker(model(), Eigen::VectorXd(), &prior(), BodyTrackParams{}, test::kinectCamera());
+  TrackFailureParams wide;
+  wide.searchAlways = true;
+  BodyTrackingLoop loop(tracker, wide);
+  const BodyPose still = aPose(45.0);
+  loop.reset(still);
+  for (int f = 1; f <= 3; ++f) EXPECT_FALSE(loop.step(f, observe(model(), still, f)).failed);
+  const BodyPose turned = BodyTrackingLoop::turnedAboutVertical(still, 2 * M_PI / 3);
+  const FrameTrackRecord rec = loop.step(4, observe(model(), turned, 4));
+  EXPECT_TRUE(rec.failed);
+  EXPECT_TRUE(rec.recovered);
+  const double e = 1e3 * test::poseMpjpe(rest, loop.pose(), turned);
+  std::printf("after a 120-degree turn: %.1f mm (%d iterations)\n", e, rec.iterations);
+  EXPECT_LT(e, 15.0);
+  TrackFailureParams narrow = wide;
+  narrow.searchYawsDeg.clear();
+  BodyTrackingLoop without(tracker, narrow);
+  without.reset(still);
+  for (int f = 1; f <= 3; ++f) without.step(f, observe(model(), still, f));
+  without.step(4, observe(model(), turned, 4));
+  const double alone = 1e3 * test::poseMpjpe(rest, without.pose(), turned);
+  std::printf("  without the wide search: %.1f mm\n", alone);
+  EXPECT_GT(alone, 2 * e);
+}
+
+TEST_F(TrackingLoopOnRenders, TurningAboutTheVerticalKeepsThePelvisInPlace) {
+  const JointPositions rest = bodyRestJoints(model());
+  BodyPose p = aPose(30.0);
+  p.rotations[0] = Eigen::Vector3d(0.1, 0.4, -0.05);
+  p.translation = Eigen::Vector3d(0.2, 0.1, -0.3);
+  const BodyPose q = BodyTrackingLoop::turnedAboutVertical(p, 0.7);
+  const JointPositions a = posedJoints(rest, p), b = posedJoints(rest, q);
+  EXPECT_LT((a[0] - b[0]).norm(), 1e-12);  // the pelvis
+  for (int k = 1; k < kJointCount; ++k) {  // every joint turned 0.7 rad about y through it
+    const Eigen::Vector3d expect = a[0] + Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitY()) * (a[k] - a[0]);
+    EXPECT_LT((b[k] - expect).norm(), 1e-9) << "joint " << k;
+  }
+  for (int k = 1; k < kJointCount; ++k) EXPECT_EQ(q.rotations[k], p.rotations[k]);
+}
+
 TEST(TrackingLoop, ConstantVelocityPredictionRepeatsTheLastStep) {
   BodyPose a, b;
   a.rotations[3] = Eigen::Vector3d(0.1, 0.0, 0.0);

@@ -157,6 +157,7 @@ TEST_F(TrackingTerms, BehindTermMovesTheBodyBehindAPlane) {
   p.lambdaData = 0.0;
   p.lambdaPrior = 0.0;
   p.behindSigmaM = 0.01;
+  p.behindMaxM = 1.0;  // Eq. 2 as written: every vertex in front, however far
   BodyTracker tracker(model(), Eigen::VectorXd(), nullptr, p, test::kinectCamera());
   const BodyPose start = aPose(45.0);
   const BodyTrackEnergies before = tracker.evaluate(obs, start);
@@ -164,15 +165,117 @@ TEST_F(TrackingTerms, BehindTermMovesTheBodyBehindAPlane) {
   // Every pair's target lies sigma behind the wall (world z = 0.1 - sigma).
   PairGates g;
   g.behindSigmaM = 0.01;
-  const std::vector<BehindPair> pairs = findBehindPairs(obs, tracker.workspace().vertices, g);
+  g.behindMaxM = 1.0;
+  g.minNormalCos = p.dataMinNormalCos;
+  const std::vector<BehindPair> pairs = findBehindPairs(obs, tracker.workspace().vertices, tracker.vertexNormals(), g);
   EXPECT_EQ(static_cast<int>(pairs.size()), before.behindPairs);
   for (const BehindPair& b : pairs) EXPECT_NEAR(b.target.z(), 0.1 - 0.01, 1e-4);
+  // The cap: a vertex more than behindMaxM in front of the wall is a part misplaced over
+  // another, not paired (exactly those with 0.1 + margin < z <= 0.1 + cap whose normal
+  // faces the wall's remain).
+  g.behindMaxM = 0.04;
+  const std::vector<BehindPair> capped = findBehindPairs(obs, tracker.workspace().vertices, tracker.vertexNormals(), g);
+  int within = 0;
+  for (int i = 0; i < tracker.skinning().vertexCount; ++i) {
+    const double z = tracker.workspace().vertex(i).z();
+    const double nz = tracker.vertexNormals()[3 * i + 2];  // the wall's normal is +z
+    within += z > 0.1 + g.behindMarginM && z <= 0.1 + g.behindMaxM && nz >= g.minNormalCos;
+  }
+  EXPECT_GT(within, 10);
+  EXPECT_LT(capped.size(), pairs.size());
+  EXPECT_NEAR(static_cast<double>(capped.size()), within, 0.02 * within + 2);
+  for (const BehindPair& b : capped) {
+    EXPECT_LE(tracker.workspace().vertex(b.vertex).z(), 0.1 + g.behindMaxM + 1e-4);
+  }
   const BodyTrackResult r = tracker.track(obs, start);
   EXPECT_EQ(r.energies.behindPairs, 0) << "still in front of the wall";
   int front = 0;
   for (int i = 0; i < tracker.skinning().vertexCount; ++i) front += tracker.workspace().vertex(i).z() > 0.1 + g.behindMarginM;
   EXPECT_EQ(front, 0);
-  EXPECT_LT(r.pose.translation.z(), -0.05);  // moved back, away from the camera
+  EXPECT_LT(r.pose.translation.z(), -0.02);  // moved back, away from the camera
+}
+
+TEST_F(TrackingTerms, DataPairsSkipVerticesHiddenBehindTheDepth) {
+  // Depth: a wall 2.4 m from the camera (world z = 0.1) through the front of a body at the
+  // origin. A vertex more than data_occluded_m behind the wall is hidden by it (the body
+  // under thicker clothes), not paired; those in front of it or less behind still are.
+  const Eigen::Matrix4d T = test::frontCamera(2.5, 1.0);
+  const cv::Mat depth(480, 640, CV_32FC1, cv::Scalar(2.4f));
+  const DepthObservation obs = makeDepthObservation(depth, cv::Mat(), test::kinectCamera(), T, DepthParams{});
+  BodyTrackParams p;
+  p.depthToModelStep = 0;  // the projective pairs alone
+  p.dataMaxDistanceM = 1.0;
+  p.dataOccludedM = 1.0;
+  BodyTracker wide(model(), Eigen::VectorXd(), nullptr, p, test::kinectCamera());
+  wide.evaluate(obs, aPose(45.0));
+  p.dataOccludedM = 0.05;
+  BodyTracker gated(model(), Eigen::VectorXd(), nullptr, p, test::kinectCamera());
+  gated.evaluate(obs, aPose(45.0));
+  int expected = 0;
+  for (const DataPair& d : wide.dataPairs()) {
+    expected += d.normal.dot(wide.workspace().vertex(d.vertex) - d.point) >= -0.05;
+  }
+  EXPECT_GT(expected, 100);
+  EXPECT_LT(expected, static_cast<int>(wide.dataPairs().size()) - 100);
+  EXPECT_EQ(static_cast<int>(gated.dataPairs().size()), expected);
+  for (const DataPair& d : gated.dataPairs()) {
+    EXPECT_GE(gated.workspace().vertex(d.vertex).z(), 0.1 - 0.05 - 1e-4);
+  }
+}
+
+TEST_F(TrackingTerms, ExplainedShareDropsWhenTheBodyIsOffTheDepth) {
+  const Eigen::Matrix4d T = test::frontCamera();
+  const BodyPose truth = aPose(45.0);
+  const cv::Mat depth = test::renderBodyDepth(model(), truth, Eigen::VectorXd(), T, false);
+  const DepthObservation obs = makeDepthObservation(depth, cv::Mat(), test::kinectCamera(), T, DepthParams{});
+  BodyTracker tracker(model(), Eigen::VectorXd(), nullptr, BodyTrackParams{}, test::kinectCamera());
+  EXPECT_GT(tracker.evaluate(obs, truth).explainedShare, 0.97);
+  BodyPose off = truth;
+  off.translation.x() += 0.10;  // 10 cm aside: only the overlap is explained
+  const double share = tracker.evaluate(obs, off).explainedShare;
+  EXPECT_LT(share, 0.7);
+  EXPECT_GT(share, 0.05);
+  BodyTrackParams p;
+  p.depthToModelStep = 0;  // no depth-to-model pairs: the share is not measured
+  BodyTracker none(model(), Eigen::VectorXd(), nullptr, p, test::kinectCamera());
+  EXPECT_EQ(none.evaluate(obs, off).explainedShare, 1.0);
+}
+
+TEST_F(TrackingTerms, JointsTheDepthDoesNotSeeKeepTheirAngles) {
+  // The depth of the body without its left arm (faces of vertices skinned mostly to the
+  // left shoulder, elbow, wrist and hand dropped): the arm's joints get no pairs. With
+  // min_observed_pairs they keep the start's angles exactly; without, the prior moves them.
+  const std::vector<int> arm = {16, 18, 20, 22};
+  BodyModel armless = model();
+  auto dominant = [&](int v) {
+    int best = 0;
+    for (int j = 1; j < kMaxInfluences; ++j) {
+      if (model().skinWeights[v][j] > model().skinWeights[v][best]) best = j;
+    }
+    return model().skinJoints[v][best];
+  };
+  armless.faces.clear();
+  for (const Vec3i& f : model().faces) {
+    bool onArm = false;
+    for (int c = 0; c < 3; ++c) onArm |= std::find(arm.begin(), arm.end(), dominant(f[c])) != arm.end();
+    if (!onArm) armless.faces.push_back(f);
+  }
+  ASSERT_LT(armless.faces.size(), model().faces.size() - 500);
+  const Eigen::Matrix4d T = test::frontCamera();
+  const BodyPose truth = aPose(45.0);
+  const cv::Mat depth = test::renderBodyDepth(armless, truth, Eigen::VectorXd(), T, false);
+  const DepthObservation obs = makeDepthObservation(depth, cv::Mat(), test::kinectCamera(), T, DepthParams{});
+  BodyPose start = truth;
+  start.rotations[18] += Eigen::Vector3d(0, 0.35, 0);  // the left elbow 20 degrees off
+  BodyTrackParams p;
+  BodyTracker held(model(), Eigen::VectorXd(), &prior(), p, test::kinectCamera());
+  const BodyPose a = held.track(obs, start).pose;
+  for (int k : {16, 18, 20}) EXPECT_EQ(a.rotations[k], start.rotations[k]) << "joint " << k;
+  EXPECT_NE(a.rotations[3], start.rotations[3]);  // a seen joint (the spine) still moves
+  p.minObservedPairs = 0;
+  BodyTracker free(model(), Eigen::VectorXd(), &prior(), p, test::kinectCamera());
+  const BodyPose b = free.track(obs, start).pose;
+  EXPECT_GT((b.rotations[18] - start.rotations[18]).norm(), 1e-3);
 }
 
 TEST_F(TrackingTerms, PairSearchesDoNotDependOnTheThreadCount) {
@@ -188,7 +291,7 @@ TEST_F(TrackingTerms, PairSearchesDoNotDependOnTheThreadCount) {
   const std::vector<double>& n = tracker.vertexNormals();
   auto search = [&](int threads) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-    return std::make_pair(findDepthToModelPairs(obs, v, n, PairGates{}, 2), findBehindPairs(obs, v, PairGates{}));
+    return std::make_pair(findDepthToModelPairs(obs, v, n, PairGates{}, 2), findBehindPairs(obs, v, n, PairGates{}));
   };
   const auto one = search(1), two = search(2);
   ASSERT_GT(one.first.size(), 1000u);
