@@ -40,7 +40,6 @@ BodyTracker::BodyTracker(const BodyModel& model, const Eigen::VectorXd& shape,
       raster_(camera, culled()) {
   cameraMesh_.faces = model.faces;
   cameraMesh_.vertices.resize(model.templateVertices.size());
-  hasShapeSpace_ = model.shapeCount() > 0 && !model.shapeDirs.isZero(0.0f);
   dominantJoint_.resize(model.vertexCount());
   for (int i = 0; i < model.vertexCount(); ++i) {
     int best = 0;
@@ -67,7 +66,7 @@ std::vector<int> BodyTracker::withUnobserved(std::vector<int> frozen) const {
 
 void BodyTracker::linearise(const DepthObservation& obs, const BodyPose& pose) {
   pose_ = pose;
-  skinBody(skin_, pose, shape_, ws_, skinOutputs_);
+  skinBody(skin_, pose, shape_, ws_, kSkinPoseJacobian);
   const int n = skin_.vertexCount;
   const Eigen::Matrix3d R = obs.worldToMain.topLeftCorner<3, 3>();
   const Eigen::Vector3d t = obs.worldToMain.topRightCorner<3, 1>();
@@ -196,42 +195,6 @@ BodyTrackResult BodyTracker::fit(const DepthObservation& obs, const BodyPose& st
   result.iterations = (2 + rounds) * params_.icpIterations;
   result.energies = evaluate(obs, pose);
   return result;
-}
-
-void BodyTracker::shapeStep(const DepthObservation& obs, const BodyPose& pose) {
-  const int S = skin_.shapeCount;
-  if (shape_.size() != S) shape_ = Eigen::VectorXd::Zero(S);
-  struct Restore {  // the shape Jacobian for this step only, also on an exception
-    unsigned& outputs;
-    ~Restore() { outputs = kSkinPoseJacobian; }
-  } restore{skinOutputs_};
-  skinOutputs_ = kSkinAllJacobians;
-  linearise(obs, pose);
-  Eigen::MatrixXd H = params_.lambdaShape * Eigen::MatrixXd::Identity(S, S);
-  Eigen::VectorXd g = params_.lambdaShape * shape_;
-  for (const DataPair& p : data_) {
-    const double e = dataResidual(p);
-    double w = 1.0;
-    huber(e, params_.robustScaleM, &w);
-    const Eigen::RowVectorXd row = p.normal.transpose() * ws_.vertexShapeJacobian(p.vertex);
-    H.noalias() += params_.lambdaData * w * row.transpose() * row;
-    g.noalias() += params_.lambdaData * w * e * row.transpose();
-  }
-  shape_ -= H.ldlt().solve(g);
-  shape_ = shape_.cwiseMax(-params_.shapeLimitSd).cwiseMin(params_.shapeLimitSd);
-}
-
-BodyTrackResult BodyTracker::fitWithShape(const DepthObservation& obs, const BodyPose& start,
-                                          int rounds) {
-  BodyTrackResult r = fit(obs, start, rounds);
-  if (!hasShapeSpace_) return r;
-  for (int a = 0; a < params_.shapeAlternations; ++a) {
-    for (int it = 0; it < params_.shapeIterations; ++it) shapeStep(obs, r.pose);
-    r.pose = iterate(obs, r.pose, frozenJoints(params_));
-    r.iterations += params_.shapeIterations + params_.icpIterations;
-  }
-  r.energies = evaluate(obs, r.pose);
-  return r;
 }
 
 }  // namespace simulcap

@@ -58,17 +58,6 @@ class BodyTracker {
   /// image and pulls it into a twist unless the torso is placed first (measured: 3 of 9
   /// perturbed starts stuck at 20-40 mm without the first two stages, none of those with).
   BodyTrackResult fit(const DepthObservation& obs, const BodyPose& start, int rounds = 2);
-  /// @brief The first-frame initialisation with shape (issue 13 item 2): fit() from
-  /// @p start, then @p alternations times: shapeIterations Gauss-Newton steps on the shape
-  /// coefficients with the pose held (data pairs and the Gaussian shape prior
-  /// lambda_shape |beta|^2, beta in population sd), then track() of the pose. The shape
-  /// found stays the tracker's (shape()). Without shape blend shapes (a personalised body)
-  /// it is fit() alone.
-  BodyTrackResult fitWithShape(const DepthObservation& obs, const BodyPose& start, int rounds = 2);
-  /// @brief The shape coefficients the tracker skins with (empty = the template).
-  const Eigen::VectorXd& shape() const { return shape_; }
-  /// @brief True if the body has shape blend shapes to estimate.
-  bool hasShapeSpace() const { return hasShapeSpace_; }
   /// @brief The terms at @p pose (skins, renders, searches; no step).
   BodyTrackEnergies evaluate(const DepthObservation& obs, const BodyPose& pose);
 
@@ -90,8 +79,6 @@ class BodyTracker {
   double dataResidual(const DataPair& p) const;
   /// @brief icpIterations steps with the increments of @p frozen held at 0.
   BodyPose iterate(const DepthObservation& obs, BodyPose pose, const std::vector<int>& frozen);
-  /// @brief One Gauss-Newton step on the shape at @p pose (pairs recomputed).
-  void shapeStep(const DepthObservation& obs, const BodyPose& pose);
   /// @brief @p frozen plus every joint whose subtree's vertices (by dominant skinning
   /// weight) hold fewer than minObservedPairs of the current data pairs: a limb the depth
   /// does not see keeps its angles instead of drifting to the prior's mode.
@@ -105,9 +92,7 @@ class BodyTracker {
   TriMesh cameraMesh_;
   Rasterizer raster_;
   std::vector<double> normals_;
-  std::vector<int> dominantJoint_;
-  unsigned skinOutputs_ = kSkinPoseJacobian;
-  bool hasShapeSpace_ = false;  ///< per vertex: the joint of its largest skinning weight
+  std::vector<int> dominantJoint_;  ///< per vertex: the joint of its largest skinning weight
   std::vector<DataPair> data_;
   std::size_t depthToModelBegin_ = 0;  ///< data_[depthToModelBegin_..] are depth-to-model
   int sampledPixels_ = 0;              ///< valid depth pixels on the depth-to-model grid

@@ -29,10 +29,6 @@ BodyTrackParams BodyTrackParams::fromConfig(const Config& c) {
   p.damping = c.get<double>("track.damping");
   p.minObservedPairs = c.get<int>("track.min_observed_pairs");
   p.freezeHands = c.get<bool>("track.freeze_hands");
-  p.lambdaShape = c.get<double>("track.lambda_shape");
-  p.shapeIterations = c.get<int>("track.shape_iterations");
-  p.shapeAlternations = c.get<int>("track.shape_alternations");
-  p.shapeLimitSd = c.get<double>("track.shape_limit_sd");
   const std::string problem = p.validate();
   if (!problem.empty()) throw UsageError("config: " + problem);
   return p;
@@ -74,11 +70,6 @@ std::string BodyTrackParams::validate() const {
   if (!positive(robustScaleM)) return "track.robust_scale_m must be > 0";
   if (!positive(visibilityToleranceM)) return "track.visibility_tolerance_m must be > 0";
   if (minObservedPairs < 0) return "track.min_observed_pairs must be >= 0";
-  if (!nonNegative(lambdaShape)) return "track.lambda_shape must be >= 0";
-  if (shapeIterations < 0 || shapeAlternations < 0) {
-    return "track.shape_iterations and track.shape_alternations must be >= 0";
-  }
-  if (!positive(shapeLimitSd)) return "track.shape_limit_sd must be > 0";
   if (!nonNegative(damping)) return "track.damping must be >= 0";
   return "";
 }

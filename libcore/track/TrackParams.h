@@ -36,13 +36,7 @@ struct BodyTrackParams {
   /// A joint whose subtree holds fewer data pairs than this gets no increment (0 = off).
   int minObservedPairs = 20;
   bool freezeHands = true;
-  /// Shape initialisation (fitWithShape): the Gaussian prior's weight on |beta|^2 (beta in
-  /// population sd, against the data's m^2), the Gauss-Newton steps per alternation, the
-  /// alternations with the pose, and the clamp of each coefficient.
-  double lambdaShape = 0.01;
-  int shapeIterations = 3;
-  int shapeAlternations = 3;
-  double shapeLimitSd = 3.0;         ///< the hands are outside the prior: no increment
+        ///< the hands are outside the prior: no increment
 
   static BodyTrackParams fromConfig(const Config& config);
   /// @brief lambda_behind of ICP iteration @p it (0-based; the last value repeats).
