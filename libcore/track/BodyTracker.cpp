@@ -80,11 +80,7 @@ void BodyTracker::linearise(const DepthObservation& obs, const BodyPose& pose) {
   const PairGates gates = gatesOf(params_);
   data_ = findDataPairs(obs, ws_.vertices, normals_, zb.depth, gates, &visible_);
   depthToModelBegin_ = data_.size();
-  sampledPixels_ = 0;
   if (params_.depthToModelStep > 0) {
-    const int step = params_.depthToModelStep;
-    for (int v = 0; v < obs.camera.height; v += step)
-      for (int u = 0; u < obs.camera.width; u += step) sampledPixels_ += obs.valid(static_cast<long>(v) * obs.camera.width + u);
     const std::vector<DataPair> back =
         findDepthToModelPairs(obs, ws_.vertices, normals_, gates, params_.depthToModelStep);
     data_.insert(data_.end(), back.begin(), back.end());
@@ -96,7 +92,7 @@ double BodyTracker::dataResidual(const DataPair& p) const {
   return p.normal.dot(ws_.vertex(p.vertex) - p.point);
 }
 
-BodyTrackEnergies BodyTracker::energiesOfPairs() const {
+BodyTrackEnergies BodyTracker::energiesOfPairs(const DepthObservation& obs) const {
   BodyTrackEnergies e;
   for (const DataPair& p : data_) {
     e.data += huber(dataResidual(p), params_.robustScaleM);
@@ -106,20 +102,25 @@ BodyTrackEnergies BodyTracker::energiesOfPairs() const {
   e.dataPairs = static_cast<int>(data_.size());
   e.behindPairs = static_cast<int>(behind_.size());
   e.visibleVertices = visible_;
-  if (sampledPixels_ > 0) {
+  int sampled = 0;  // once per evaluation, not per ICP iteration: only the result reports it
+  if (const int step = params_.depthToModelStep; step > 0) {
+    for (int v = 0; v < obs.camera.height; v += step)
+      for (int u = 0; u < obs.camera.width; u += step) sampled += obs.valid(static_cast<long>(v) * obs.camera.width + u);
+  }
+  if (sampled > 0) {
     int explained = 0;
     for (std::size_t k = depthToModelBegin_; k < data_.size(); ++k) {
       const Eigen::Vector3d d = ws_.vertex(data_[k].vertex) - data_[k].point;
       explained += d.norm() < 2 * params_.explainedM && std::abs(data_[k].normal.dot(d)) < params_.explainedM;
     }
-    e.explainedShare = static_cast<double>(explained) / sampledPixels_;
+    e.explainedShare = static_cast<double>(explained) / sampled;
   }
   return e;
 }
 
 BodyTrackEnergies BodyTracker::evaluate(const DepthObservation& obs, const BodyPose& pose) {
   linearise(obs, pose);
-  return energiesOfPairs();
+  return energiesOfPairs(obs);
 }
 
 BodyPose BodyTracker::iterate(const DepthObservation& obs, BodyPose pose,

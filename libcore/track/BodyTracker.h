@@ -74,7 +74,7 @@ class BodyTracker {
  private:
   /// @brief Skins @p pose with levers, renders, searches the pairs into members.
   void linearise(const DepthObservation& obs, const BodyPose& pose);
-  BodyTrackEnergies energiesOfPairs() const;
+  BodyTrackEnergies energiesOfPairs(const DepthObservation& obs) const;
   /// @brief n_u . (v - u) at the last skinning.
   double dataResidual(const DataPair& p) const;
   /// @brief icpIterations steps with the increments of @p frozen held at 0.
@@ -95,7 +95,6 @@ class BodyTracker {
   std::vector<int> dominantJoint_;  ///< per vertex: the joint of its largest skinning weight
   std::vector<DataPair> data_;
   std::size_t depthToModelBegin_ = 0;  ///< data_[depthToModelBegin_..] are depth-to-model
-  int sampledPixels_ = 0;              ///< valid depth pixels on the depth-to-model grid
   std::vector<BehindPair> behind_;
   BodyPose pose_;
   int visible_ = 0;

@@ -110,6 +110,42 @@ bool BodyTrackingLoop::looksFailed(const BodyTrackEnergies& e) const {
   return std::sqrt(e.data / e.dataPairs) > params_.dataRatio * median(recentRms_);
 }
 
+BodyTrackResult BodyTrackingLoop::recover(const DepthObservation& obs, const BodyTrackResult& tracked,
+                                          FrameTrackRecord& rec) {
+  BodyTrackResult again = tracker_.fit(obs, lastGood_, params_.recoveryRounds);
+  rec.iterations += again.iterations;
+  bool passed = !looksFailed(again.energies);
+  // Nothing passing: the least bad of the tracked pose, the recovery, the turned fits and
+  // the held last good pose (by searchScore) carries the frame.
+  BodyTrackResult fallback = tracked;
+  auto consider = [&](const BodyTrackResult& c) {
+    if (searchScore(c.energies) < searchScore(fallback.energies)) fallback = c;
+  };
+  consider(again);
+  if (!passed || params_.searchAlways) {  // the wider search: the best passing result kept
+    double best = passed ? searchScore(again.energies) : 0.0;
+    for (double yaw : params_.searchYawsDeg) {
+      const BodyTrackResult turned =
+          tracker_.fit(obs, turnedAboutVertical(lastGood_, yaw * M_PI / 180.0), params_.recoveryRounds);
+      rec.iterations += turned.iterations;
+      consider(turned);
+      if (looksFailed(turned.energies)) continue;
+      const double score = searchScore(turned.energies);
+      if (!passed || score < best) again = turned, best = score, passed = true;
+    }
+  }
+  if (passed) {
+    rec.recovered = true;
+    ++recoveries_;
+    return again;
+  }
+  BodyTrackResult held;  // lost
+  held.pose = lastGood_;
+  held.energies = tracker_.evaluate(obs, lastGood_);
+  consider(held);
+  return params_.holdWhenLost ? held : fallback;
+}
+
 FrameTrackRecord BodyTrackingLoop::step(int frame, const DepthObservation& obs) {
   FrameTrackRecord rec;
   rec.frame = frame;
@@ -119,43 +155,7 @@ FrameTrackRecord BodyTrackingLoop::step(int frame, const DepthObservation& obs) 
   if (looksFailed(r.energies)) {
     rec.failed = true;
     ++failures_;
-    BodyTrackResult again = tracker_.fit(obs, lastGood_, params_.recoveryRounds);
-    rec.iterations += again.iterations;
-    bool passed = !looksFailed(again.energies);
-    // Nothing passing: the least bad of the tracked pose, the recovery, the turned fits
-    // and the held last good pose (by searchScore) carries the frame.
-    BodyTrackResult fallback = r;
-    auto consider = [&](const BodyTrackResult& c) {
-      if (searchScore(c.energies) < searchScore(fallback.energies)) fallback = c;
-    };
-    consider(again);
-    if (!passed || params_.searchAlways) {  // the wider search: the best passing result kept
-      double best = passed ? searchScore(again.energies) : 0.0;
-      for (double yaw : params_.searchYawsDeg) {
-        const BodyTrackResult turned =
-            tracker_.fit(obs, turnedAboutVertical(lastGood_, yaw * M_PI / 180.0), params_.recoveryRounds);
-        rec.iterations += turned.iterations;
-        consider(turned);
-        if (looksFailed(turned.energies)) continue;
-        const double score = searchScore(turned.energies);
-        if (!passed || score < best) again = turned, best = score, passed = true;
-      }
-    }
-    if (passed) {
-      rec.recovered = true;
-      ++recoveries_;
-      r = again;
-    } else if (params_.holdWhenLost) {  // lost: hold the last good pose
-      r.pose = lastGood_;
-      r.energies = tracker_.evaluate(obs, lastGood_);
-    } else {
-      BodyTrackResult held;
-      held.pose = lastGood_;
-      held.energies = tracker_.evaluate(obs, lastGood_);
-      consider(held);
-      r.pose = fallback.pose;
-      r.energies = fallback.energies;
-    }
+    r = recover(obs, r, rec);
   }
   rec.energies = r.energies;
   previous_ = current_;
@@ -165,8 +165,10 @@ FrameTrackRecord BodyTrackingLoop::step(int frame, const DepthObservation& obs) 
     lastGood_ = current_;
     recentRms_.push_back(rec.dataRms());
     recentExplained_.push_back(rec.energies.explainedShare);
-    while (static_cast<int>(recentRms_.size()) > params_.history) recentRms_.pop_front();
-    while (static_cast<int>(recentExplained_.size()) > params_.history) recentExplained_.pop_front();
+    while (static_cast<int>(recentRms_.size()) > params_.history) {  // the two run in step
+      recentRms_.pop_front();
+      recentExplained_.pop_front();
+    }
   }
   return rec;
 }
@@ -202,15 +204,22 @@ OrderedJson poseJson(const BodyPose& p) {
   return OrderedJson(std::vector<double>(v.data(), v.data() + 75));
 }
 
-BodyPose poseFromJson(const OrderedJson& j, const char* key, const std::filesystem::path& file) {
-  const std::vector<double> v = jsonField<std::vector<double>>(j, key, file);
-  if (v.size() != 75) throw InputError(file, std::string(key) + ": expected 75 numbers");
+/// @brief A pose from @p value (75 finite numbers), else InputError naming @p file and @p what.
+BodyPose poseFromJson(const OrderedJson& value, const std::string& what, const std::filesystem::path& file) {
+  if (!value.is_array() || value.size() != 75) throw InputError(file, what + ": expected 75 numbers");
   Eigen::Matrix<double, 75, 1> x;
   for (int i = 0; i < 75; ++i) {
-    if (!std::isfinite(v[i])) throw InputError(file, std::string(key) + ": not finite");
-    x[i] = v[i];
+    if (!value[i].is_number() || !std::isfinite(value[i].get<double>())) {
+      throw InputError(file, what + ": not a finite number");
+    }
+    x[i] = value[i].get<double>();
   }
   return BodyPose::fromVector(x);
+}
+
+BodyPose poseField(const OrderedJson& j, const char* key, const std::filesystem::path& file) {
+  if (!j.is_object() || !j.contains(key)) throw InputError(file, std::string("missing field \"") + key + "\"");
+  return poseFromJson(j.at(key), key, file);
 }
 
 OrderedJson stateJson(const TrackingLoopState& s) {
@@ -228,12 +237,15 @@ OrderedJson stateJson(const TrackingLoopState& s) {
 
 TrackingLoopState stateFromJson(const OrderedJson& j, const std::filesystem::path& file) {
   TrackingLoopState s;
-  s.previous = poseFromJson(j, "previous", file);
-  s.current = poseFromJson(j, "current", file);
-  s.lastGood = poseFromJson(j, "last_good", file);
+  s.previous = poseField(j, "previous", file);
+  s.current = poseField(j, "current", file);
+  s.lastGood = poseField(j, "last_good", file);
   s.hasPrevious = jsonField<bool>(j, "has_previous", file);
   s.recentRms = jsonField<std::vector<double>>(j, "recent_data_rms", file);
   s.recentExplained = jsonField<std::vector<double>>(j, "recent_explained", file);
+  if (s.recentExplained.size() != s.recentRms.size()) {
+    throw InputError(file, "recent_data_rms and recent_explained differ in length");
+  }
   s.failures = jsonField<int>(j, "failures", file);
   s.recoveries = jsonField<int>(j, "recoveries", file);
   return s;
@@ -261,9 +273,7 @@ TrackingCheckpoint readTrackingCheckpoint(const std::filesystem::path& path) {
   }
   c.loop = stateFromJson(j["loop"], path);
   for (const OrderedJson& p : j["poses"]) {
-    OrderedJson wrapped;
-    wrapped["pose"] = p;
-    c.poses.push_back(poseFromJson(wrapped, "pose", path));
+    c.poses.push_back(poseFromJson(p, "pose " + std::to_string(c.poses.size()), path));
   }
   for (const OrderedJson& r : j["rows"]) {
     if (!r.is_string()) throw InputError(path, "a row that is not a string");

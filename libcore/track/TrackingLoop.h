@@ -128,6 +128,10 @@ class BodyTrackingLoop {
   bool looksFailed(const BodyTrackEnergies& e) const;
 
  private:
+  /// @brief The recovery of a failed frame (file comment); counts into @p rec.
+  BodyTrackResult recover(const DepthObservation& obs, const BodyTrackResult& tracked,
+                          FrameTrackRecord& rec);
+
   BodyTracker& tracker_;
   TrackFailureParams params_;
   BodyPose previous_, current_, lastGood_;

@@ -109,14 +109,6 @@ int main(int argc, char** argv) {
     if (checkpointEvery < 0) throw UsageError("config: track.checkpoint_every must be >= 0");
     const fs::path checkpoint = out.checkpointDir() / "track.json";
     int start = range.first;
-    auto addJoints = [&](const BodyPose& pose) {
-      std::array<Eigen::Vector3d, 24> main;
-      const JointPositions w = posedJoints(*poses.restJoints, pose);
-      for (int k = 0; k < kJointCount; ++k) {
-        main[k] = world.worldToMain.topLeftCorner<3, 3>() * w[k] + world.worldToMain.topRightCorner<3, 1>();
-      }
-      joints.frames.push_back(main);
-    };
     if (fs::is_regular_file(checkpoint)) {
       TrackingCheckpoint c = readTrackingCheckpoint(checkpoint);
       if (c.nextFrame <= range.first || c.nextFrame > range.end ||
@@ -126,10 +118,7 @@ int main(int argc, char** argv) {
       start = c.nextFrame;
       loop.restore(c.loop);
       rows = std::move(c.rows);
-      for (const BodyPose& p : c.poses) {
-        poses.frames.push_back(p);
-        addJoints(p);
-      }
+      poses.frames = std::move(c.poses);
       logInfo("track-body: resuming at frame " + std::to_string(start));
     }
     {
@@ -159,7 +148,6 @@ int main(int argc, char** argv) {
         const double ms =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
         poses.frames.push_back(loop.pose());
-        addJoints(loop.pose());
         rec.frame = f;
         rows.push_back(frameTableRow(rec, ms));
         if (std::find(previewFrames.begin(), previewFrames.end(), f) != previewFrames.end()) {
@@ -172,6 +160,14 @@ int main(int argc, char** argv) {
         }
         progress.tick();
       }
+    }
+    for (const BodyPose& pose : poses.frames) {  // the joints in main-camera coordinates
+      std::array<Eigen::Vector3d, 24> main;
+      const JointPositions w = posedJoints(*poses.restJoints, pose);
+      for (int k = 0; k < kJointCount; ++k) {
+        main[k] = world.worldToMain.topLeftCorner<3, 3>() * w[k] + world.worldToMain.topRightCorner<3, 1>();
+      }
+      joints.frames.push_back(main);
     }
     std::string csv = kFrameTableHeader;
     for (const std::string& row : rows) csv += row;
