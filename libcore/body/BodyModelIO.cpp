@@ -506,4 +506,18 @@ JointPositions bodyRestJoints(const BodyModel& model, const Eigen::VectorXd& bet
   return ws.restJoints;
 }
 
+BodyModel bodyAtShape(const BodyModel& model, const Eigen::VectorXd& beta) {
+  if (beta.size() == 0 || beta.isZero(0.0)) return model;
+  if (beta.size() != model.shapeCount()) {
+    throw std::invalid_argument("bodyAtShape: " + std::to_string(beta.size()) + " coefficients for " +
+                                std::to_string(model.shapeCount()) + " shape directions");
+  }
+  BodyModel out = model;
+  const Eigen::VectorXf d = model.shapeDirs * beta.cast<float>();
+  for (int i = 0; i < model.vertexCount(); ++i) out.templateVertices[i] += d.segment<3>(3 * i);
+  out.shapeDirs.setZero();
+  out.name = model.name + "-fitted";
+  return out;
+}
+
 }  // namespace simulcap

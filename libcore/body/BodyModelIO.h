@@ -56,4 +56,9 @@ void requirePosesMatchBody(const PoseSequence& poses, const JointPositions& body
 /// @brief The rest (T-pose) joints J(beta) of @p model; an empty @p beta means 0.
 JointPositions bodyRestJoints(const BodyModel& model, const Eigen::VectorXd& beta = {});
 
+/// @brief @p model with the shape @p beta baked into its template (T + S beta) and its shape
+/// blend shapes zeroed (same size): a personalised body, used at beta = 0. An empty or zero
+/// @p beta returns @p model unchanged.
+BodyModel bodyAtShape(const BodyModel& model, const Eigen::VectorXd& beta);
+
 }  // namespace simulcap

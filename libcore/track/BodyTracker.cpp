@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
+#include <limits>
 
 namespace simulcap {
 
@@ -40,6 +42,7 @@ BodyTracker::BodyTracker(const BodyModel& model, const Eigen::VectorXd& shape,
       raster_(camera, culled()) {
   cameraMesh_.faces = model.faces;
   cameraMesh_.vertices.resize(model.templateVertices.size());
+  hasShapeSpace_ = model.shapeCount() > 0 && !model.shapeDirs.isZero(0.0f);
   dominantJoint_.resize(model.vertexCount());
   for (int i = 0; i < model.vertexCount(); ++i) {
     int best = 0;
@@ -64,9 +67,9 @@ std::vector<int> BodyTracker::withUnobserved(std::vector<int> frozen) const {
   return frozen;
 }
 
-void BodyTracker::linearise(const DepthObservation& obs, const BodyPose& pose) {
+void BodyTracker::linearise(const DepthObservation& obs, const BodyPose& pose, unsigned outputs) {
   pose_ = pose;
-  skinBody(skin_, pose, shape_, ws_, kSkinPoseJacobian);
+  skinBody(skin_, pose, shape_, ws_, outputs);
   const int n = skin_.vertexCount;
   const Eigen::Matrix3d R = obs.worldToMain.topLeftCorner<3, 3>();
   const Eigen::Vector3d t = obs.worldToMain.topRightCorner<3, 1>();
@@ -194,6 +197,130 @@ BodyTrackResult BodyTracker::fit(const DepthObservation& obs, const BodyPose& st
   BodyTrackResult result;
   result.pose = pose;
   result.iterations = (2 + rounds) * params_.icpIterations;
+  result.energies = evaluate(obs, pose);
+  return result;
+}
+
+double BodyTracker::energyOnPairs(const SkinningResults& skinned, const Eigen::VectorXd& shape) const {
+  double e = 0.0;
+  for (const DataPair& p : data_) {
+    e += params_.lambdaData * huber(p.normal.dot(skinned.vertex(p.vertex) - p.point), params_.robustScaleM);
+  }
+  const double lb = params_.lambdaBehindAt(params_.icpIterations - 1);
+  for (const BehindPair& p : behind_) e += lb * (skinned.vertex(p.vertex) - p.target).squaredNorm();
+  return e + params_.lambdaShape * shape.squaredNorm();
+}
+
+namespace {
+
+/// @brief Stature (highest minus lowest rest vertex) of @p model at @p shape.
+double statureAt(const SkinningModel& model, const Eigen::VectorXd& shape) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (int i = 0; i < model.vertexCount; ++i) {
+    double y = model.templateVertices[3 * i + 1];
+    for (int c = 0; c < model.shapeCount; ++c) y += model.shapeDirs[(3 * i + 1) * model.shapeCount + c] * shape[c];
+    lo = std::min(lo, y), hi = std::max(hi, y);
+  }
+  return hi - lo;
+}
+
+/// @brief The height above the floor (world y = 0) of the observation's top: the 10th
+/// highest point (a few noisy points above the head do not count).
+double observedTop(const DepthObservation& obs) {
+  std::vector<float> y;
+  y.reserve(static_cast<std::size_t>(obs.pointCount));
+  for (std::size_t i = 0; i < obs.depth.size(); ++i) {
+    if (obs.valid(i)) y.push_back(obs.points[i].y());
+  }
+  if (y.empty()) return 0.0;
+  const std::size_t k = std::min<std::size_t>(9, y.size() - 1);
+  std::nth_element(y.begin(), y.begin() + static_cast<long>(k), y.end(), std::greater<float>());
+  return y[k];
+}
+
+}  // namespace
+
+void BodyTracker::initialiseStature(const DepthObservation& obs) {
+  const int S = skin_.shapeCount;
+  if (shape_.size() != S) shape_ = Eigen::VectorXd::Zero(S);
+  const double top = observedTop(obs), base = statureAt(skin_, shape_);
+  if (!(top > 0.5 * base && top < 1.5 * base)) return;  // not a person standing on the floor
+  Eigen::VectorXd s(S);  // d stature / d beta_c, central differences (stature is piecewise linear)
+  for (int c = 0; c < S; ++c) {
+    Eigen::VectorXd up = shape_, down = shape_;
+    up[c] += 0.5, down[c] -= 0.5;
+    s[c] = statureAt(skin_, up) - statureAt(skin_, down);
+  }
+  if (!(s.squaredNorm() > 1e-12)) return;
+  shape_ += (top - base) / s.squaredNorm() * s;  // the smallest change giving the stature
+  shape_ = shape_.cwiseMax(-params_.shapeLimitSd).cwiseMin(params_.shapeLimitSd);
+}
+
+BodyTrackResult BodyTracker::fitWithShape(const DepthObservation& obs, const BodyPose& start) {
+  if (!hasShapeSpace_ || params_.shapeIterations <= 0) return fit(obs, start);
+  initialiseStature(obs);
+  BodyTrackResult result = fit(obs, start);
+  const int S = skin_.shapeCount, D = kPoseDofs + S;
+  BodyPose pose = result.pose;
+  SkinningWorkspace trial(skin_);
+  double mu = 1e-4;
+  int steps = 0;
+  for (; steps < params_.shapeIterations; ++steps) {
+    linearise(obs, pose, kSkinAllJacobians);
+    // Dense rows over (pose increments, shape): a first-frame solve, not the per-frame path.
+    // No pose prior here: on clean renders it pulled the A-pose 4.5 mm off and the shape
+    // followed it (every coefficient off by the same 0.2-0.8 sd); the data alone fit the
+    // pose to 1 mm. The pose prior returns in the per-frame tracking after this.
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(D, D);
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(D), row(D);
+    auto addRow = [&](int i, const Eigen::Vector3d& a, double e, double w) {
+      row.head<kPoseDofs>() = pointRow(skin_, ws_, i, a);
+      row.tail(S) = ws_.vertexShapeJacobian(i).transpose() * a;
+      H.selfadjointView<Eigen::Lower>().rankUpdate(row, w);
+      g.noalias() += w * e * row;
+    };
+    for (const DataPair& p : data_) {
+      const double e = dataResidual(p);
+      double w = 1.0;
+      huber(e, params_.robustScaleM, &w);
+      addRow(p.vertex, p.normal, e, params_.lambdaData * w);
+    }
+    const double lb = params_.lambdaBehindAt(params_.icpIterations - 1);
+    for (const BehindPair& p : behind_) {
+      const Eigen::Vector3d e = ws_.vertex(p.vertex) - p.target;
+      for (int c = 0; c < 3; ++c) addRow(p.vertex, Eigen::Vector3d::Unit(c), e[c], lb);
+    }
+    H = H.selfadjointView<Eigen::Lower>();
+    H.bottomRightCorner(S, S).diagonal().array() += params_.lambdaShape;
+    g.tail(S) += params_.lambdaShape * shape_;
+    std::vector<bool> held(static_cast<std::size_t>(D), false);
+    for (int k : withUnobserved(frozenJoints(params_))) held[3 * k] = held[3 * k + 1] = held[3 * k + 2] = true;
+    const PoseLinearization lin = PoseLinearization::at(pose);
+    const double e0 = energyOnPairs(ws_, shape_);
+    bool accepted = false;
+    for (int attempt = 0; attempt < 8 && !accepted; ++attempt, mu *= 4.0) {
+      Eigen::MatrixXd A = H;
+      Eigen::VectorXd b = -g;
+      for (int c = 0; c < D; ++c) {
+        A(c, c) += mu * A(c, c) + 1e-12;
+        if (held[c]) A.row(c).setZero(), A.col(c).setZero(), A(c, c) = 1.0, b[c] = 0.0;
+      }
+      Eigen::VectorXd x = A.ldlt().solve(b);
+      const double largest = x.tail(S).cwiseAbs().maxCoeff();
+      if (largest > params_.shapeStepSd) x *= params_.shapeStepSd / largest;  // trust region
+      const BodyPose candidate = lin.apply(x.data());
+      const Eigen::VectorXd beta =
+          (shape_ + x.tail(S)).cwiseMax(-params_.shapeLimitSd).cwiseMin(params_.shapeLimitSd);
+      skinBody(skin_, candidate, beta, trial, kSkinVertices);
+      if (energyOnPairs(trial, beta) < e0) {
+        pose = candidate, shape_ = beta, accepted = true;
+        mu = std::max(mu / 16.0, 1e-8);  // undo this attempt's growth, then shrink
+      }
+    }
+    if (!accepted) break;  // no descent on these pairs: converged
+  }
+  result.pose = pose;  // not re-tracked with the prior: it would pull the pose off again
+  result.iterations += steps;
   result.energies = evaluate(obs, pose);
   return result;
 }

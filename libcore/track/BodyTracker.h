@@ -58,6 +58,24 @@ class BodyTracker {
   /// image and pulls it into a twist unless the torso is placed first (measured: 3 of 9
   /// perturbed starts stuck at 20-40 mm without the first two stages, none of those with).
   BodyTrackResult fit(const DepthObservation& obs, const BodyPose& start, int rounds = 2);
+  /// @brief The first-frame initialisation with shape (paper Sec. 3, issue 13 item 2) for a
+  /// person standing on the floor (world y = 0, y up): the smallest shape change that
+  /// gives the body the stature of the observation's top above the floor, fit() from
+  /// @p start, then up to shapeIterations Levenberg-Marquardt iterations on the pose and the
+  /// shape coefficients together (85 unknowns). Each iteration searches the pairs at the
+  /// current estimate, builds the Gauss-Newton system of the data and behind terms plus
+  /// lambda_shape |beta|^2 (beta in population sd; no pose prior: see the .cpp), and
+  /// accepts a step (shape part at most shapeStepSd) only if it lowers that energy on those
+  /// pairs, growing the damping until it does; none does: converged. The shape stays the
+  /// tracker's (shape()). A body without shape blend shapes (a personalised body) gets
+  /// fit() alone.
+  BodyTrackResult fitWithShape(const DepthObservation& obs, const BodyPose& start);
+  /// @brief The shape coefficients the tracker skins with (empty or zero = the template).
+  const Eigen::VectorXd& shape() const { return shape_; }
+  /// @brief Sets them (a resumed run restores the first frame's fit).
+  void setShape(const Eigen::VectorXd& shape) { shape_ = shape; }
+  /// @brief True if the body has shape blend shapes to estimate.
+  bool hasShapeSpace() const { return hasShapeSpace_; }
   /// @brief The terms at @p pose (skins, renders, searches; no step).
   BodyTrackEnergies evaluate(const DepthObservation& obs, const BodyPose& pose);
 
@@ -73,7 +91,14 @@ class BodyTracker {
 
  private:
   /// @brief Skins @p pose with levers, renders, searches the pairs into members.
-  void linearise(const DepthObservation& obs, const BodyPose& pose);
+  void linearise(const DepthObservation& obs, const BodyPose& pose,
+                 unsigned outputs = kSkinPoseJacobian);
+  /// @brief The energy of the current pairs (data, behind) with the points of @p skinned
+  /// plus lambda_shape |@p shape|^2 (fitWithShape's objective).
+  double energyOnPairs(const SkinningResults& skinned, const Eigen::VectorXd& shape) const;
+  /// @brief fitWithShape's first step: shape_ moved by the smallest change (least norm in
+  /// sd) that makes the rest stature the height of the observation's top above the floor.
+  void initialiseStature(const DepthObservation& obs);
   BodyTrackEnergies energiesOfPairs(const DepthObservation& obs) const;
   /// @brief n_u . (v - u) at the last skinning.
   double dataResidual(const DataPair& p) const;
@@ -93,6 +118,7 @@ class BodyTracker {
   Rasterizer raster_;
   std::vector<double> normals_;
   std::vector<int> dominantJoint_;  ///< per vertex: the joint of its largest skinning weight
+  bool hasShapeSpace_ = false;
   std::vector<DataPair> data_;
   std::size_t depthToModelBegin_ = 0;  ///< data_[depthToModelBegin_..] are depth-to-model
   std::vector<BehindPair> behind_;

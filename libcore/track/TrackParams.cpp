@@ -29,6 +29,10 @@ BodyTrackParams BodyTrackParams::fromConfig(const Config& c) {
   p.damping = c.get<double>("track.damping");
   p.minObservedPairs = c.get<int>("track.min_observed_pairs");
   p.freezeHands = c.get<bool>("track.freeze_hands");
+  p.lambdaShape = c.get<double>("track.lambda_shape");
+  p.shapeIterations = c.get<int>("track.shape_iterations");
+  p.shapeStepSd = c.get<double>("track.shape_step_sd");
+  p.shapeLimitSd = c.get<double>("track.shape_limit_sd");
   const std::string problem = p.validate();
   if (!problem.empty()) throw UsageError("config: " + problem);
   return p;
@@ -71,6 +75,10 @@ std::string BodyTrackParams::validate() const {
   if (!positive(visibilityToleranceM)) return "track.visibility_tolerance_m must be > 0";
   if (minObservedPairs < 0) return "track.min_observed_pairs must be >= 0";
   if (!nonNegative(damping)) return "track.damping must be >= 0";
+  if (!nonNegative(lambdaShape)) return "track.lambda_shape must be >= 0";
+  if (shapeIterations < 0) return "track.shape_iterations must be >= 0";
+  if (!positive(shapeStepSd)) return "track.shape_step_sd must be > 0";
+  if (!positive(shapeLimitSd)) return "track.shape_limit_sd must be > 0";
   return "";
 }
 

@@ -35,8 +35,15 @@ struct BodyTrackParams {
   double damping = 1e-6;           ///< Levenberg: H_ii += damping * H_ii + 1e-12
   /// A joint whose subtree holds fewer data pairs than this gets no increment (0 = off).
   int minObservedPairs = 20;
-  bool freezeHands = true;
-        ///< the hands are outside the prior: no increment
+  bool freezeHands = true;  ///< the hands are outside the prior: no increment
+  /// Shape initialisation (BodyTracker::fitWithShape): the Gaussian prior's weight on
+  /// |beta|^2 (beta in population sd, against the data's m^2), the Levenberg-Marquardt
+  /// iterations over pose and shape, the largest shape step of one iteration and the clamp
+  /// of each coefficient (sd).
+  double lambdaShape = 1e-4;
+  int shapeIterations = 40;
+  double shapeStepSd = 0.25;
+  double shapeLimitSd = 3.0;
 
   static BodyTrackParams fromConfig(const Config& config);
   /// @brief lambda_behind of ICP iteration @p it (0-based; the last value repeats).

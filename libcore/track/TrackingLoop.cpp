@@ -38,6 +38,8 @@ TrackFailureParams TrackFailureParams::fromConfig(const Config& c) {
   p.holdWhenLost = c.get<bool>("track.hold_when_lost");
   p.searchAlways = c.get<bool>("track.recovery_search_always");
   p.searchYawsDeg = c.get<std::vector<double>>("track.recovery_search_yaws_deg");
+  p.maxTurnDegPerFrame = c.get<double>("track.recovery_max_turn_deg_per_frame");
+  p.maxTurnDeg = c.get<double>("track.recovery_max_turn_deg");
   const std::string problem = p.validate();
   if (!problem.empty()) throw UsageError("config: " + problem);
   return p;
@@ -55,6 +57,8 @@ std::string TrackFailureParams::validate() const {
     if (!std::isfinite(y)) return "track.recovery_search_yaws_deg must be finite";
   }
   if (!(velocity >= 0 && velocity <= 1)) return "track.prediction_velocity must lie in [0, 1]";
+  if (!(maxTurnDegPerFrame > 0) || !std::isfinite(maxTurnDegPerFrame)) return "track.recovery_max_turn_deg_per_frame must be finite and > 0";
+  if (!(maxTurnDeg > 0) || !std::isfinite(maxTurnDeg)) return "track.recovery_max_turn_deg must be finite and > 0";
   return "";
 }
 
@@ -64,6 +68,7 @@ BodyTrackingLoop::BodyTrackingLoop(BodyTracker& tracker, const TrackFailureParam
 void BodyTrackingLoop::reset(const BodyPose& pose) {
   current_ = lastGood_ = pose;
   hasPrevious_ = false;
+  framesSinceGood_ = 0;
   recentRms_.clear();
   recentExplained_.clear();
 }
@@ -100,6 +105,14 @@ BodyPose BodyTrackingLoop::turnedAboutVertical(const BodyPose& pose, double yawR
 
 double BodyTrackingLoop::searchScore(const BodyTrackEnergies& e) { return 1.0 - e.explainedShare; }
 
+double BodyTrackingLoop::turnBetween(const BodyPose& a, const BodyPose& b) {
+  const Eigen::Vector3d fa = axisAngleToMatrix(a.rotations[0]) * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d fb = axisAngleToMatrix(b.rotations[0]) * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector2d pa(fa.x(), fa.z()), pb(fb.x(), fb.z());
+  if (pa.norm() < 1e-9 || pb.norm() < 1e-9) return 0.0;  // facing straight up or down
+  return std::abs(std::atan2(pa.x() * pb.y() - pa.y() * pb.x(), pa.dot(pb)));
+}
+
 bool BodyTrackingLoop::looksFailed(const BodyTrackEnergies& e) const {
   if (e.explainedShare < params_.explainedShare) return true;
   if (e.visibleVertices > 0 && e.behindPairs > params_.behindShare * e.visibleVertices) return true;
@@ -112,14 +125,17 @@ bool BodyTrackingLoop::looksFailed(const BodyTrackEnergies& e) const {
 
 BodyTrackResult BodyTrackingLoop::recover(const DepthObservation& obs, const BodyTrackResult& tracked,
                                           FrameTrackRecord& rec) {
+  const double maxTurn =
+      std::min(params_.maxTurnDeg, params_.maxTurnDegPerFrame * framesSinceGood_) * M_PI / 180.0;
+  auto plausible = [&](const BodyTrackResult& c) { return turnBetween(c.pose, lastGood_) <= maxTurn; };
   BodyTrackResult again = tracker_.fit(obs, lastGood_, params_.recoveryRounds);
   rec.iterations += again.iterations;
-  bool passed = !looksFailed(again.energies);
+  bool passed = plausible(again) && !looksFailed(again.energies);
   // Nothing passing: the least bad of the tracked pose, the recovery, the turned fits and
-  // the held last good pose (by searchScore) carries the frame.
+  // the held last good pose (by searchScore; the plausible turns only) carries the frame.
   BodyTrackResult fallback = tracked;
   auto consider = [&](const BodyTrackResult& c) {
-    if (searchScore(c.energies) < searchScore(fallback.energies)) fallback = c;
+    if (plausible(c) && searchScore(c.energies) < searchScore(fallback.energies)) fallback = c;
   };
   consider(again);
   if (!passed || params_.searchAlways) {  // the wider search: the best passing result kept
@@ -129,7 +145,7 @@ BodyTrackResult BodyTrackingLoop::recover(const DepthObservation& obs, const Bod
           tracker_.fit(obs, turnedAboutVertical(lastGood_, yaw * M_PI / 180.0), params_.recoveryRounds);
       rec.iterations += turned.iterations;
       consider(turned);
-      if (looksFailed(turned.energies)) continue;
+      if (!plausible(turned) || looksFailed(turned.energies)) continue;
       const double score = searchScore(turned.energies);
       if (!passed || score < best) again = turned, best = score, passed = true;
     }
@@ -150,6 +166,7 @@ FrameTrackRecord BodyTrackingLoop::step(int frame, const DepthObservation& obs) 
   FrameTrackRecord rec;
   rec.frame = frame;
   const BodyPose start = hasPrevious_ ? predict(previous_, current_, params_.velocity) : current_;
+  ++framesSinceGood_;
   BodyTrackResult r = tracker_.track(obs, start);
   rec.iterations = r.iterations;
   if (looksFailed(r.energies)) {
@@ -163,6 +180,7 @@ FrameTrackRecord BodyTrackingLoop::step(int frame, const DepthObservation& obs) 
   hasPrevious_ = !rec.failed;  // no velocity across a jump: the next frame starts at rest
   if (!rec.failed || rec.recovered) {
     lastGood_ = current_;
+    framesSinceGood_ = 0;
     recentRms_.push_back(rec.dataRms());
     recentExplained_.push_back(rec.energies.explainedShare);
     while (static_cast<int>(recentRms_.size()) > params_.history) {  // the two run in step
@@ -183,6 +201,7 @@ TrackingLoopState BodyTrackingLoop::state() const {
   s.recentExplained.assign(recentExplained_.begin(), recentExplained_.end());
   s.failures = failures_;
   s.recoveries = recoveries_;
+  s.framesSinceGood = framesSinceGood_;
   return s;
 }
 
@@ -195,6 +214,7 @@ void BodyTrackingLoop::restore(const TrackingLoopState& s) {
   recentExplained_.assign(s.recentExplained.begin(), s.recentExplained.end());
   failures_ = s.failures;
   recoveries_ = s.recoveries;
+  framesSinceGood_ = s.framesSinceGood;
 }
 
 namespace {
@@ -232,6 +252,7 @@ OrderedJson stateJson(const TrackingLoopState& s) {
   j["recent_explained"] = s.recentExplained;
   j["failures"] = s.failures;
   j["recoveries"] = s.recoveries;
+  j["frames_since_good"] = s.framesSinceGood;
   return j;
 }
 
@@ -248,6 +269,8 @@ TrackingLoopState stateFromJson(const OrderedJson& j, const std::filesystem::pat
   }
   s.failures = jsonField<int>(j, "failures", file);
   s.recoveries = jsonField<int>(j, "recoveries", file);
+  s.framesSinceGood = jsonField<int>(j, "frames_since_good", file);
+  if (s.framesSinceGood < 0) throw InputError(file, "frames_since_good is negative");
   return s;
 }
 
@@ -260,6 +283,7 @@ void writeTrackingCheckpoint(const std::filesystem::path& path, const TrackingCh
   j["poses"] = OrderedJson::array();
   for (const BodyPose& p : c.poses) j["poses"].push_back(poseJson(p));
   j["rows"] = c.rows;
+  j["shape"] = c.shape;
   writeJsonAtomic(path, j);
 }
 
@@ -278,6 +302,13 @@ TrackingCheckpoint readTrackingCheckpoint(const std::filesystem::path& path) {
   for (const OrderedJson& r : j["rows"]) {
     if (!r.is_string()) throw InputError(path, "a row that is not a string");
     c.rows.push_back(r.get<std::string>());
+  }
+  if (j.contains("shape")) {
+    if (!j["shape"].is_array()) throw InputError(path, "shape is not an array");
+    for (const OrderedJson& b : j["shape"]) {
+      if (!b.is_number() || !std::isfinite(b.get<double>())) throw InputError(path, "a shape coefficient that is not a finite number");
+      c.shape.push_back(b.get<double>());
+    }
   }
   return c;
 }

@@ -21,8 +21,13 @@
 /// When none passes, the frame takes the candidate (tracked, recovered, turned, or the last
 /// good pose held) that explains the most depth; `hold_when_lost` holds the last good pose
 /// instead (following a wrong fit that only minimised the energy wandered off the person:
-/// on `short` seed 5 it ended 2 m away, which the explained share now penalises). After a
-/// failure the next prediction has no velocity (the jump is not extrapolated).
+/// on `short` seed 5 it ended 2 m away, which the explained share now penalises). A
+/// candidate facing more than `recovery_max_turn_deg_per_frame` times the frames since the
+/// last good one (and more than `recovery_max_turn_deg` in all) away from the last good
+/// pose neither passes nor carries the frame: a body turned half round explains the depth
+/// as well as the right one, and on `default` seed 7 the search took such fits (402-418 mm
+/// off, 228 lost frames, two unrecovered runs; with the gate 8 lost, none unrecovered).
+/// After a failure the next prediction has no velocity (the jump is not extrapolated).
 
 #include <cmath>
 #include <deque>
@@ -49,6 +54,13 @@ struct TrackFailureParams {
   /// started from the last good pose turned about the vertical by each of these (degrees),
   /// and the best passing result (least unexplained depth) is kept.
   std::vector<double> searchYawsDeg{-90, -45, 45, 90, 180};
+  /// A recovery result (or fallback) facing more than this many degrees per frame since the
+  /// last good frame away from the last good pose is refused: the back of a body turned
+  /// half round explains the depth of its front about as well, so the depth alone cannot
+  /// choose, but a person does not turn half round between two frames.
+  double maxTurnDegPerFrame = 45.0;
+  /// ... and one facing more than this away from it, however many frames were lost.
+  double maxTurnDeg = 90.0;
   /// The wider search on every failed frame (true), or only when the recovery from the last
   /// good pose fails the check too (false).
   bool searchAlways = false;
@@ -83,6 +95,7 @@ struct TrackingLoopState {
   bool hasPrevious = false;
   std::vector<double> recentRms, recentExplained;
   int failures = 0, recoveries = 0;
+  int framesSinceGood = 0;
 };
 
 /// @brief A run's checkpoint after frame nextFrame - 1: the loop's state, the poses so far
@@ -92,6 +105,7 @@ struct TrackingCheckpoint {
   TrackingLoopState loop;
   std::vector<BodyPose> poses;
   std::vector<std::string> rows;
+  std::vector<double> shape;  ///< the tracker's shape coefficients (fitted on the first frame)
 };
 
 /// @brief Writes @p checkpoint atomically as JSON (doubles round-trip exactly).
@@ -124,6 +138,9 @@ class BodyTrackingLoop {
   /// it leaves unexplained. (Adding the share of visible vertices in front of the depth
   /// made a 58 mm wrong fit of a quarter turn beat the right one on a noisy render.)
   static double searchScore(const BodyTrackEnergies& e);
+  /// @brief The angle (radians, [0, pi]) between the facing directions of two poses'
+  /// roots projected on the floor (world y up; the body faces its local +z).
+  static double turnBetween(const BodyPose& a, const BodyPose& b);
   /// @brief The failure check of the file comment against the loop's recent history.
   bool looksFailed(const BodyTrackEnergies& e) const;
 
@@ -138,6 +155,7 @@ class BodyTrackingLoop {
   bool hasPrevious_ = false;
   std::deque<double> recentRms_, recentExplained_;
   int failures_ = 0, recoveries_ = 0;
+  int framesSinceGood_ = 0;  ///< frames since lastGood_ was set (1 on the frame after it)
 };
 
 }  // namespace simulcap

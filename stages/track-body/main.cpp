@@ -2,6 +2,7 @@
 // Sec. 4.1, Eq. 1-2), first form: the body surface alone as the data surface.
 
 #include <chrono>
+#include <cstdio>
 
 #include "base/Error.h"
 #include "base/Files.h"
@@ -94,7 +95,6 @@ int main(int argc, char** argv) {
     poses.fps = seq.camera().fps > 0 ? seq.camera().fps : 30.0;
     poses.firstFrame = range.first;
     poses.source = seqDir.string();
-    poses.restJoints = bodyRestJoints(model);
     JointTrack joints;
     joints.names.assign(kJointNames.begin(), kJointNames.end());
     joints.firstFrame = range.first;
@@ -117,6 +117,10 @@ int main(int argc, char** argv) {
       }
       start = c.nextFrame;
       loop.restore(c.loop);
+      if (!c.shape.empty()) {
+        if (static_cast<int>(c.shape.size()) != model.shapeCount()) throw InputError(checkpoint, "shape does not match the body");
+        tracker.setShape(Eigen::Map<const Eigen::VectorXd>(c.shape.data(), static_cast<Eigen::Index>(c.shape.size())));
+      }
       rows = std::move(c.rows);
       poses.frames = std::move(c.poses);
       logInfo("track-body: resuming at frame " + std::to_string(start));
@@ -138,8 +142,19 @@ int main(int argc, char** argv) {
             makeDepthObservation(depth, person.mask, camera, world.worldToMain, depthParams);
         FrameTrackRecord rec;
         if (f == range.first) {  // the A-pose on the floor under the person, facing the camera
-          const BodyTrackResult r = tracker.fit(obs, aPose(45.0), failureParams.recoveryRounds + 2);
+          const BodyTrackResult r = tracker.hasShapeSpace()
+                                        ? tracker.fitWithShape(obs, aPose(45.0))
+                                        : tracker.fit(obs, aPose(45.0), failureParams.recoveryRounds + 2);
           loop.reset(r.pose);
+          if (tracker.hasShapeSpace()) {
+            std::string fitted;
+            for (int c = 0; c < tracker.shape().size(); ++c) {
+              char value[32];
+              std::snprintf(value, sizeof value, " %+.2f", tracker.shape()[c]);
+              fitted += " " + model.shapeNames[c] + value;
+            }
+            logInfo("track-body: shape fitted on frame " + std::to_string(f) + " (sd):" + fitted);
+          }
           rec.energies = r.energies;
           rec.iterations = r.iterations;
         } else {
@@ -152,15 +167,21 @@ int main(int argc, char** argv) {
         rows.push_back(frameTableRow(rec, ms));
         if (std::find(previewFrames.begin(), previewFrames.end(), f) != previewFrames.end()) {
           const cv::Mat png = trackPreview(depth, camera, world.worldToMain,
-                                           posedBodyMesh(model, loop.pose(), Eigen::VectorXd()));
+                                           posedBodyMesh(model, loop.pose(), tracker.shape()));
           out.write("preview_" + frameFileName(f, ".png"), [&](const fs::path& t) { writePng(t, png); });
         }
         if (checkpointEvery > 0 && (f - range.first + 1) % checkpointEvery == 0 && f + 1 < range.end) {
-          writeTrackingCheckpoint(checkpoint, {f + 1, loop.state(), poses.frames, rows});
+          const Eigen::VectorXd& beta = tracker.shape();
+          writeTrackingCheckpoint(checkpoint, {f + 1, loop.state(), poses.frames, rows,
+                                               std::vector<double>(beta.data(), beta.data() + beta.size())});
         }
         progress.tick();
       }
     }
+    // The body used: the model at the shape fitted on the first frame (a personalised body,
+    // its shape blend shapes zeroed), so poses.json moves body.body about its own joints.
+    const BodyModel used = bodyAtShape(model, tracker.shape());
+    poses.restJoints = bodyRestJoints(used);
     for (const BodyPose& pose : poses.frames) {  // the joints in main-camera coordinates
       std::array<Eigen::Vector3d, 24> main;
       const JointPositions w = posedJoints(*poses.restJoints, pose);
@@ -175,7 +196,7 @@ int main(int argc, char** argv) {
             std::to_string(loop.recoveries()) + " recovered");
     out.write("poses.json", [&](const fs::path& t) { writePoseSequence(t, poses); });
     out.writeText("joints.json", jointTrackText(joints));
-    out.write("body.body", [&](const fs::path& t) { writeBodyModel(t, model); });
+    out.write("body.body", [&](const fs::path& t) { writeBodyModel(t, used); });
     out.write("floor.json", [&](const fs::path& t) { writeWorldFrame(t, world); });
     out.writeText("frames.csv", csv);
   });

@@ -71,9 +71,10 @@ TEST_F(TrackBodyCli, WritesPosesJointsFloorFramesAndPreviews) {
 TEST_F(TrackBodyCli, AKilledRunResumesToTheSameFiles) {
   // Checkpoints every 3 frames; killed after its second file (a preview, a third of the
   // way), then run again: the same files as the uninterrupted run, frames.csv but its
-  // milliseconds column.
+  // milliseconds column. The embedded default body: its shape, fitted on the first frame,
+  // comes back from the checkpoint (skinned at the mean shape, the resumed frames differ).
   auto args = [&](const std::string& dir) {
-    return std::vector<std::string>{seq_.string(), "--body", (seq_ / "gt/body/model.body").string(),
+    return std::vector<std::string>{seq_.string(),
                                     "--frames", "turnaround", "--set", "track.checkpoint_every=3",
                                     "--set", "track.recovery_search_yaws_deg=[]",  // for time
                                     "--output", (tmp_ / dir).string(), "--quiet"};
@@ -93,6 +94,11 @@ TEST_F(TrackBodyCli, AKilledRunResumesToTheSameFiles) {
     for (std::string line; std::getline(in, line);) out += line.substr(0, line.rfind(',')) + "\n";
     return out;
   };
+  // body.body is the default body at the fitted shape, and the poses move it.
+  const BodyModel body = readBodyModel(tmp_ / "b/body.body");
+  EXPECT_TRUE(body.shapeDirs.isZero(0.0f));
+  EXPECT_NO_THROW(requirePosesMatchBody(readPoseSequence(tmp_ / "b/poses.json"), bodyRestJoints(body),
+                                        tmp_ / "b/poses.json", "body.body"));
   for (const std::string& f : files) {
     if (f == "stage.json") continue;
     if (f == "frames.csv") {

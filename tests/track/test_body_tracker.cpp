@@ -99,5 +99,88 @@ TEST_F(BodyTrackerOnRenders, RecoversThePoseWithSensorNoise) {
   EXPECT_EQ(countBelow(e, 10.0), 9);
 }
 
+/// @brief Renders the body at +-1 sd of coefficients @p coefficients (A-pose facing the
+/// camera, as on the first turn-around frame) and initialises from the A-pose at the mean
+/// shape, 5 cm off; returns the worst coefficient error (sd) and the MPJPE (mm) of each.
+std::vector<std::pair<double, double>> initialiseShapes(const BodyModel& model, const PosePrior& prior,
+                                                        const std::vector<int>& coefficients, bool noisy) {
+  const Eigen::Matrix4d T = test::frontCamera();
+  std::vector<std::pair<double, double>> out;
+  for (int c : coefficients) {
+    for (double sign : {1.0, -1.0}) {
+      Eigen::VectorXd beta = Eigen::VectorXd::Zero(model.shapeCount());
+      beta[c] = sign;
+      BodyPose truth = aPose(45.0);
+      truth.rotations[18] = Eigen::Vector3d(0, -0.2, 0);
+      truth.rotations[19] = Eigen::Vector3d(0, 0.2, 0);
+      const cv::Mat depth = test::renderBodyDepth(model, truth, beta, T, noisy, 11 + c);
+      const DepthObservation obs =
+          makeDepthObservation(depth, cv::Mat(), test::kinectCamera(), T, DepthParams{});
+      BodyTracker tracker(model, Eigen::VectorXd(), &prior, BodyTrackParams{}, test::kinectCamera());
+      BodyPose start = aPose(45.0);
+      start.translation += Eigen::Vector3d(0.03, 0.0, -0.04);
+      const BodyTrackResult r = tracker.fitWithShape(obs, start);
+      const Eigen::VectorXd d = tracker.shape() - beta;
+      const double mm = mpjpe(toJointSet(posedJoints(bodyRestJoints(model, tracker.shape()), r.pose)),
+                              toJointSet(posedJoints(bodyRestJoints(model, beta), truth))) * 1e3;
+      out.emplace_back(d.cwiseAbs().maxCoeff(), mm);
+      std::printf("%s %s %+.0f sd: worst coefficient error %.2f sd, MPJPE %.1f mm; beta", noisy ? "noisy" : "clean",
+                  model.shapeNames[c].c_str(), sign, out.back().first, mm);
+      for (int k = 0; k < d.size(); ++k) std::printf(" %+.2f", tracker.shape()[k]);
+      std::printf("\n");
+    }
+  }
+  return out;
+}
+
+// Measured (this build): MPJPE 0.5-1.1 mm for all 20; the worst coefficient error 0.10-0.29
+// sd for 18 of the 20 bodies, 0.36 sd for height +1 (found as height +0.69 with leg_length
+// +0.36 and torso_length +0.30: the basis is physical, not decorrelated, and height is
+// nearly a sum of the lengths) and 0.42 sd for torso_length -1 (-0.60, height -0.39).
+// Before the pose prior was dropped from the shape solve every coefficient was off by the
+// same 0.2-0.8 sd; before the stature initialisation height +1 ran to the 3 sd clamp.
+// With the sensor noise (not asserted): 0.48-1.66 sd, MPJPE 4.0-8.5 mm.
+TEST_F(BodyTrackerOnRenders, InitialisesTheShapeOnCleanDepth) {
+  std::vector<int> all(static_cast<std::size_t>(model().shapeCount()));
+  for (int c = 0; c < model().shapeCount(); ++c) all[c] = c;
+  int within = 0;
+  for (const auto& [sd, mm] : initialiseShapes(model(), prior(), all, false)) {
+    within += sd < 0.3;
+    EXPECT_LT(sd, 0.5);
+    EXPECT_LT(mm, 15.0);
+  }
+  EXPECT_GE(within, 18);
+}
+
+TEST_F(BodyTrackerOnRenders, DoesNotEstimateTheShapeOfAPersonalisedBody) {
+  Eigen::VectorXd beta = Eigen::VectorXd::Zero(model().shapeCount());
+  beta[1] = 1.0;
+  const BodyModel personal = bodyAtShape(model(), beta);
+  ASSERT_TRUE(personal.shapeDirs.isZero(0.0f));
+  const Eigen::Matrix4d T = test::frontCamera();
+  const cv::Mat depth = test::renderBodyDepth(personal, aPose(45.0), Eigen::VectorXd(), T, false);
+  const DepthObservation obs = makeDepthObservation(depth, cv::Mat(), test::kinectCamera(), T, DepthParams{});
+  BodyTracker tracker(personal, Eigen::VectorXd(), &prior(), BodyTrackParams{}, test::kinectCamera());
+  EXPECT_FALSE(tracker.hasShapeSpace());
+  const BodyTrackResult r = tracker.fitWithShape(obs, aPose(45.0));
+  EXPECT_EQ(tracker.shape().size(), 0);
+  EXPECT_LT(test::poseMpjpe(bodyRestJoints(personal), r.pose, aPose(45.0)) * 1e3, 5.0);
+}
+
+TEST(BodyAtShape, BakesTheShapeIntoTheTemplate) {
+  const BodyModel model = makeDefaultBody();
+  Eigen::VectorXd beta = Eigen::VectorXd::Zero(model.shapeCount());
+  beta[0] = 0.7, beta[4] = -1.2;
+  const BodyModel baked = bodyAtShape(model, beta);
+  EXPECT_TRUE(baked.shapeDirs.isZero(0.0f));
+  EXPECT_EQ(baked.shapeDirs.cols(), model.shapeCount());
+  const TriMesh a = posedBodyMesh(model, aPose(30.0), beta), b = posedBodyMesh(baked, aPose(30.0), Eigen::VectorXd());
+  double worst = 0;
+  for (std::size_t i = 0; i < a.vertices.size(); ++i) worst = std::max(worst, double((a.vertices[i] - b.vertices[i]).norm()));
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_EQ(bodyAtShape(model, Eigen::VectorXd::Zero(model.shapeCount())).name, model.name);
+  EXPECT_THROW(bodyAtShape(model, Eigen::VectorXd::Ones(3)), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace simulcap

@@ -36,6 +36,10 @@ TEST(TrackConfig, DefaultsFileMatchesTheStructDefaults) {
   EXPECT_EQ(t.dataOccludedM, d.dataOccludedM);
   EXPECT_EQ(t.explainedM, d.explainedM);
   EXPECT_EQ(t.minObservedPairs, d.minObservedPairs);
+  EXPECT_EQ(t.lambdaShape, d.lambdaShape);
+  EXPECT_EQ(t.shapeIterations, d.shapeIterations);
+  EXPECT_EQ(t.shapeStepSd, d.shapeStepSd);
+  EXPECT_EQ(t.shapeLimitSd, d.shapeLimitSd);
   const TrackFailureParams f = TrackFailureParams::fromConfig(c), fd;
   EXPECT_EQ(f.dataRatio, fd.dataRatio);
   EXPECT_EQ(f.behindShare, fd.behindShare);
@@ -47,6 +51,8 @@ TEST(TrackConfig, DefaultsFileMatchesTheStructDefaults) {
   EXPECT_EQ(f.explainedDrop, fd.explainedDrop);
   EXPECT_EQ(f.searchYawsDeg, fd.searchYawsDeg);
   EXPECT_EQ(f.searchAlways, fd.searchAlways);
+  EXPECT_EQ(f.maxTurnDegPerFrame, fd.maxTurnDegPerFrame);
+  EXPECT_EQ(f.maxTurnDeg, fd.maxTurnDeg);
   EXPECT_EQ(f.holdWhenLost, fd.holdWhenLost);
   // The paper's schedule (Sec. 5): lambda_inter 1.0 for 3 iterations, 10.0 after.
   EXPECT_EQ(t.lambdaBehindAt(0), 1.0);

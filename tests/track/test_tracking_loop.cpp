@@ -9,6 +9,9 @@
 #include "BodyAndPrior.h"
 #include "PoseError.h"
 #include "RenderedBody.h"
+#include "TempDir.h"
+#include "base/Error.h"
+#include "base/Files.h"
 #include "body/BodyModelIO.h"
 #include "body/Kinematics.h"
 #include "body/SynthMotion.h"
@@ -91,6 +94,7 @@ TEST_F(TrackingLoopOnRenders, TheWideSearchRecoversATurnOfAThird) {
   BodyTracker tracker(model(), Eigen::VectorXd(), &prior(), BodyTrackParams{}, test::kinectCamera());
   TrackFailureParams wide;
   wide.searchAlways = true;
+  wide.maxTurnDegPerFrame = wide.maxTurnDeg = 180.0;  // a third of a turn in one frame: not refused here
   BodyTrackingLoop loop(tracker, wide);
   const BodyPose still = aPose(45.0);
   loop.reset(still);
@@ -140,6 +144,38 @@ TEST(TrackingLoop, ConstantVelocityPredictionRepeatsTheLastStep) {
   EXPECT_LT((p.rotations[3] - Eigen::Vector3d(0.5, 0, 0)).norm(), 1e-12);
   EXPECT_NEAR(rotationAngleBetween(p.rotations[0], Eigen::Vector3d(0, 3.2, 0)), 0.0, 1e-12);
   EXPECT_LT((p.translation - Eigen::Vector3d(0.04, 0.9, -0.02)).norm(), 1e-15);
+}
+
+TEST(TrackingLoop, TurnBetweenIsTheFacingAngleOnTheFloor) {
+  BodyPose a = aPose(30.0), b = a;
+  a.rotations[0] = Eigen::Vector3d(0, 0.7, 0);
+  EXPECT_NEAR(BodyTrackingLoop::turnBetween(a, b), 0.7, 1e-12);
+  a.rotations[0] = Eigen::Vector3d(0, 3.0, 0);
+  b.rotations[0] = Eigen::Vector3d(0, -3.0, 0);
+  EXPECT_NEAR(BodyTrackingLoop::turnBetween(a, b), 2 * M_PI - 6.0, 1e-12);  // across pi
+  b = BodyTrackingLoop::turnedAboutVertical(a, 0.4);
+  b.rotations[0] = matrixToAxisAngle(axisAngleToMatrix(b.rotations[0]) *
+                                     axisAngleToMatrix(Eigen::Vector3d(0.3, 0, 0)));  // a bow
+  EXPECT_NEAR(BodyTrackingLoop::turnBetween(a, b), 0.4, 1e-12);
+}
+
+TEST(TrackingCheckpoint, KeepsTheShapeAndRefusesABadOne) {
+  test::TempDir tmp;
+  TrackingCheckpoint c;
+  c.nextFrame = 4;
+  c.poses.resize(2);
+  c.rows = {"a\n", "b\n"};
+  c.shape = {0.25, -1.5, 1.0 / 3.0};
+  writeTrackingCheckpoint(tmp.path() / "c.json", c);
+  const TrackingCheckpoint back = readTrackingCheckpoint(tmp.path() / "c.json");
+  EXPECT_EQ(back.shape, c.shape);  // doubles round-trip exactly
+  EXPECT_EQ(back.nextFrame, 4);
+  std::string text = readTextFile(tmp.path() / "c.json");
+  const std::size_t at = text.find("-1.5");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 4, "\"x\"");
+  writeTextFile(tmp.path() / "bad.json", text);
+  EXPECT_THROW(readTrackingCheckpoint(tmp.path() / "bad.json"), InputError);
 }
 
 }  // namespace
