@@ -93,6 +93,13 @@ simulcap_module(simulcap_track SOURCES ${TRACK_SRC}
   PUBLIC_DEPS simulcap_base simulcap_camera simulcap_body simulcap_render Eigen3::Eigen opencv_core
   PRIVATE_DEPS simulcap_image opencv_imgproc TBB::tbb)
 
+# parse: garment labels per frame (paper Sec. 3): the body-part prior of the first frame,
+# the K-means colour model, per-pixel classification and the clean-up.
+simulcap_glob(PARSE_SRC parse)
+simulcap_module(simulcap_parse SOURCES ${PARSE_SRC}
+  PUBLIC_DEPS simulcap_base simulcap_camera simulcap_body simulcap_io Eigen3::Eigen opencv_core
+  PRIVATE_DEPS simulcap_render opencv_imgproc)
+
 # eval: the metric kernels every report shares (point-to-mesh, chamfer, visibility split,
 # MPJPE / PA-MPJPE, per-label IoU).
 simulcap_glob(EVAL_SRC eval)

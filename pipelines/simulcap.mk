@@ -18,7 +18,8 @@
 # A replacement must accept the same arguments and write the same artifact.
 #
 # Stages so far: inspect (validation report + contact sheet), for synthetic sequences a
-# preview of the ground-truth canonical avatar, and track-body (first form). Each later stage adds a rule
+# preview of the ground-truth canonical avatar, parse (garment labels) and track-body (first
+# form). Each later stage adds a rule
 # of the same shape: RUN/<stage>/stage.json depends on the previous artifacts, the stage's
 # executable and RUN/.flags.
 
@@ -41,6 +42,11 @@ PREVIEW ?= $(BIN)/simulcap-preview
 TRACK_BODY ?= $(BIN)/simulcap-track-body
 TRACK_BODY_ARGS ?=
 #   e.g. TRACK_BODY="$(BIN)/simulcap-oracle track-body": the true poses (ablation)
+# parse: garment labels for every frame (a swap takes the same arguments, e.g.
+# PARSE="$(BIN)/simulcap-oracle parse": the ground-truth labels); PARSE_ARGS adds options
+# (--floor FILE, --body FILE.body).
+PARSE ?= $(BIN)/simulcap-parse
+PARSE_ARGS ?=
 EVAL ?= $(BIN)/simulcap-eval
 
 COMMON := $(foreach c,$(CONFIG),--config $(c)) $(foreach s,$(SET),--set $(s)) \
@@ -50,7 +56,7 @@ COMMON := $(foreach c,$(CONFIG),--config $(c)) $(foreach s,$(SET),--set $(s)) \
 SEQ_FILES := $(SEQ)/camera.json $(wildcard $(SEQ)/sequence.json $(SEQ)/timestamps.txt \
              $(SEQ)/depth/*.png $(SEQ)/color/*.png)
 
-.PHONY: all inspect canonical capture track-body evaluate clean
+.PHONY: all inspect canonical capture parse track-body evaluate clean
 .DELETE_ON_ERROR:
 
 # canonical: a picture of the ground-truth canonical avatar (synthetic sequences only).
@@ -59,11 +65,14 @@ all: inspect $(if $(CANONICAL),canonical)
 
 # capture: the capture stages, for a sequence of a person (a turn-around, then a
 # performance); `all` stays the checks and previews any sequence has.
-capture: track-body
+capture: parse track-body
 
 # evaluate: every capture artifact against the ground truth (synthetic sequences), into
 # RUN/eval/<stage>/report.json.
-evaluate: $(RUN)/eval/track-body/stage.json
+evaluate: $(RUN)/eval/parse/stage.json $(RUN)/eval/track-body/stage.json
+
+$(RUN)/eval/parse/stage.json: $(RUN)/parse/stage.json $(firstword $(EVAL))
+	$(EVAL) parse $(RUN) $(SEQ) --output $(RUN)/eval/parse $(COMMON)
 
 $(RUN)/eval/track-body/stage.json: $(RUN)/track-body/stage.json $(firstword $(EVAL))
 	$(EVAL) track-body $(RUN) $(SEQ) --output $(RUN)/eval/track-body $(COMMON)
@@ -91,6 +100,11 @@ canonical: $(RUN)/canonical/dressed.png
 $(RUN)/canonical/dressed.png: $(CANONICAL) $(RUN)/.flags
 	mkdir -p $(RUN)/canonical
 	$(PREVIEW) $(CANONICAL) --png $@ --views 4 $(COMMON)
+
+parse: $(RUN)/parse/stage.json
+
+$(RUN)/parse/stage.json: $(SEQ_FILES) $(CONFIG) $(RUN)/.flags $(firstword $(PARSE))
+	$(PARSE) $(SEQ) --output $(RUN)/parse $(PARSE_ARGS) $(COMMON)
 
 track-body: $(RUN)/track-body/stage.json
 

@@ -34,6 +34,7 @@ demo: done.
   contact sheet      $RUN/inspect/sheet.png
   generator's sheet  $SEQ/preview.png
   canonical avatar   $RUN/canonical/dressed.png (ground truth, first turn-around frame)
+  garment labels     $RUN/parse/ (labels/, colors.json, prior.png, sheet.png)
   body tracking      $RUN/track-body/ (poses.json, joints.json, frames.csv, preview_*.png)
-  its evaluation     $RUN/eval/track-body/report.json (MPJPE, front share, lost frames)
+  evaluations        $RUN/eval/parse/report.json (label IoU), $RUN/eval/track-body/report.json (MPJPE, front share, lost frames)
 TXT

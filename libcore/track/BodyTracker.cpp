@@ -6,6 +6,8 @@
 #include <functional>
 #include <limits>
 
+#include "body/BodyMesh.h"
+
 namespace simulcap {
 
 namespace {
@@ -254,6 +256,10 @@ void BodyTracker::initialiseStature(const DepthObservation& obs) {
   if (!(s.squaredNorm() > 1e-12)) return;
   shape_ += (top - base) / s.squaredNorm() * s;  // the smallest change giving the stature
   shape_ = shape_.cwiseMax(-params_.shapeLimitSd).cwiseMin(params_.shapeLimitSd);
+}
+
+BodyTrackResult BodyTracker::initialise(const DepthObservation& obs, int rounds) {
+  return hasShapeSpace_ ? fitWithShape(obs, aPose(45.0)) : fit(obs, aPose(45.0), rounds);
 }
 
 BodyTrackResult BodyTracker::fitWithShape(const DepthObservation& obs, const BodyPose& start) {

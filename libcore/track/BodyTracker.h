@@ -70,6 +70,10 @@ class BodyTracker {
   /// tracker's (shape()). A body without shape blend shapes (a personalised body) gets
   /// fit() alone.
   BodyTrackResult fitWithShape(const DepthObservation& obs, const BodyPose& start);
+  /// @brief The first frame of a capture: the A-pose (arms 45 degrees down) standing on
+  /// the floor at the world origin (under the person), facing the camera, fitted by
+  /// fitWithShape() for a body with shape blend shapes, else by fit() with @p rounds.
+  BodyTrackResult initialise(const DepthObservation& obs, int rounds);
   /// @brief The shape coefficients the tracker skins with (empty or zero = the template).
   const Eigen::VectorXd& shape() const { return shape_; }
   /// @brief Sets them (a resumed run restores the first frame's fit).

@@ -2,8 +2,10 @@
 // written to RUN/eval/<stage>/ (report.json: the summary; frames.csv: per frame).
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <opencv2/core.hpp>
 #include <sstream>
 
 #include "base/Error.h"
@@ -13,6 +15,7 @@
 #include "body/BodyMesh.h"
 #include "body/BodyModelIO.h"
 #include "eval/JointError.h"
+#include "eval/LabelIoU.h"
 #include "eval/TrackingMetrics.h"
 #include "io/JointTrack.h"
 #include "io/PngIO.h"
@@ -129,6 +132,83 @@ StageCommand trackBodyCommand() {
           }};
 }
 
+StageCommand parseCommand() {
+  CommandSpec spec;
+  spec.name = "parse";
+  spec.summary = "garment-label IoU of a parse artifact";
+  spec.description =
+      "Reads RUN/parse/labels/%06d.png and the sequence's gt/labels. Per frame, counted inside "
+      "the ground-truth foreground (gt/labels > 0): the IoU of upper cloth, lower cloth and "
+      "skin (a label in neither image that frame is left out of its mean); separately the "
+      "person mask's IoU (labels > 0 against gt/labels > 0). Summarised over all frames, the "
+      "turn-around and the performance.";
+  spec.positional("RUN", "the run folder (RUN/parse is evaluated)");
+  spec.positional("SEQ", "the sequence with its ground truth");
+  return {spec, [](StageContext& ctx) {
+            const fs::path run = ctx.args().positional(0), seqDir = ctx.args().positional(1);
+            const fs::path art = run / "parse";
+            const RgbdSequence seq = RgbdSequence::open(seqDir);
+            if (!seq.groundTruth().labels) throw InputError(seqDir / "gt/labels", "missing: the evaluation needs ground truth");
+            for (int f = 0; f < seq.frameCount(); ++f) {  // every frame present before anything is written
+              const fs::path p = art / "labels" / frameFileName(f, ".png");
+              if (!fs::is_regular_file(p)) throw InputError(p, "missing");
+            }
+            StageOutput& out = ctx.openOutput({{"run", art}, {"sequence", seqDir}});
+            const char* names[] = {"upper", "lower", "skin"};
+            std::vector<double> iou[3], person, iouTurn[3], iouPerf[3];
+            std::ostringstream csv;
+            csv << "frame,upper_iou,lower_iou,skin_iou,person_iou\n";
+            Progress progress("eval parse", seq.frameCount());
+            for (int f = 0; f < seq.frameCount(); ++f) {
+              const fs::path p = art / "labels" / frameFileName(f, ".png");
+              const cv::Mat pred = readLabelPng(p), gt = seq.readGtLabels(f);
+              if (pred.size() != gt.size()) throw InputError(p, "size differs from gt/labels");
+              const cv::Mat fg = gt > 0;
+              cv::Mat inside(pred.size(), CV_8UC1, cv::Scalar(0));
+              pred.copyTo(inside, fg);
+              const LabelIoUResult r = labelIoU(inside, gt);
+              char row[160];
+              std::snprintf(row, sizeof row, "%d", f);
+              std::string line = row;
+              for (int l = 0; l < 3; ++l) {
+                const double v = r.iouOf(l + 1);
+                if (!std::isnan(v)) {
+                  iou[l].push_back(v);
+                  if (seq.turnaround() && seq.turnaround()->contains(f)) iouTurn[l].push_back(v);
+                  if (seq.performance() && seq.performance()->contains(f)) iouPerf[l].push_back(v);
+                }
+                std::snprintf(row, sizeof row, ",%.5f", v);
+                line += std::isnan(v) ? std::string(",") : std::string(row);
+              }
+              const double both = cv::countNonZero((pred > 0) & fg), either = cv::countNonZero((pred > 0) | fg);
+              person.push_back(either > 0 ? both / either : 1.0);
+              std::snprintf(row, sizeof row, ",%.5f\n", person.back());
+              csv << line << row;
+              progress.tick();
+            }
+            OrderedJson report;
+            report["stage"] = "parse";
+            for (int l = 0; l < 3; ++l) {
+              OrderedJson j = summaryJson(iou[l]);
+              j["min"] = iou[l].empty() ? 0.0 : *std::min_element(iou[l].begin(), iou[l].end());
+              j["turnaround_mean"] = summarize(iouTurn[l]).mean;
+              j["performance_mean"] = summarize(iouPerf[l]).mean;
+              report["iou"][names[l]] = j;
+            }
+            OrderedJson pj = summaryJson(person);
+            pj["min"] = person.empty() ? 0.0 : *std::min_element(person.begin(), person.end());
+            report["person_iou"] = pj;
+            report["definitions"] =
+                "iou: per label inside gt/labels > 0 (libcore/eval/LabelIoU.h), frames where the label is "
+                "in neither image left out; person_iou: labels > 0 against gt/labels > 0";
+            out.writeText("frames.csv", csv.str());
+            out.writeJson("report.json", report);
+            std::printf("parse: %d frames, mean IoU upper %.3f lower %.3f skin %.3f, person mask %.3f\n",
+                        seq.frameCount(), summarize(iou[0]).mean, summarize(iou[1]).mean, summarize(iou[2]).mean,
+                        summarize(person).mean);
+          }};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -150,5 +230,5 @@ int main(int argc, char** argv) {
     }
   }
   return runStageCommands(static_cast<int>(args.size()), args.data(), "eval",
-                          "compare a stage's artifact with the ground truth", {trackBodyCommand()});
+                          "compare a stage's artifact with the ground truth", {trackBodyCommand(), parseCommand()});
 }

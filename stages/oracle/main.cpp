@@ -3,11 +3,18 @@
 // ablations "with true poses" and the ideal capture). Capture stages never read gt/.
 
 
+#include <opencv2/core.hpp>
+
 #include "base/Error.h"
+#include "base/Files.h"
+#include "base/Log.h"
 #include "base/Json.h"
 #include "body/BodyModelIO.h"
 #include "io/JointTrack.h"
+#include "io/PngIO.h"
 #include "io/RgbdSequence.h"
+#include "parse/ColorModel.h"
+#include "parse/GarmentLabels.h"
 #include "scene/WorldFrame.h"
 #include "stage/Stage.h"
 #include "track/TrackingLoop.h"
@@ -15,6 +22,65 @@
 using namespace simulcap;
 
 namespace {
+
+/// @brief The world frame of gt/body/info.json's world_to_main (the floor y = 0).
+WorldFrame gtWorldFrame(const fs::path& gtInfo, int sourceFrame) {
+  const OrderedJson info = readJsonFile(gtInfo);
+  const std::vector<double> T = jsonField<std::vector<double>>(info, "world_to_main", gtInfo);
+  if (T.size() != 16) throw InputError(gtInfo, "\"world_to_main\" must hold 16 numbers");
+  WorldFrame world;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) world.worldToMain(r, c) = T[4 * r + c];
+  world.floor = floorOfWorldToMain(world.worldToMain);
+  world.sourceFrame = sourceFrame;
+  return world;
+}
+
+StageCommand parseCommand() {
+  CommandSpec spec;
+  spec.name = "parse";
+  spec.summary = "the parse artifact from gt/ (the ground-truth labels)";
+  spec.description =
+      "Writes what simulcap-parse writes, from the ground truth: labels/%06d.png (gt/labels), "
+      "colors.json (the colour model fitted on the first turn-around frame with gt/labels as "
+      "its prior, every label firm), floor.json (the floor y = 0 of gt/body/info.json's "
+      "world_to_main) and report.json (label fractions per frame).";
+  spec.configSections = {"parse"};
+  spec.positional("SEQ", "the sequence with its ground truth");
+  return {spec, [](StageContext& ctx) {
+            const fs::path seqDir = ctx.args().positional(0);
+            const RgbdSequence seq = RgbdSequence::open(seqDir);
+            if (!seq.groundTruth().labels) throw InputError(seqDir / "gt/labels", "missing");
+            const int first = seq.turnaround() ? seq.turnaround()->first : 0;
+            const WorldFrame world = gtWorldFrame(seqDir / "gt/body/info.json", first);
+            GarmentColorModel colors;
+            try {
+              colors = GarmentColorModel::fit(seq.readColor(first), seq.readGtLabels(first),
+                                              ColorModelParams::fromConfig(ctx.config()),
+                                              static_cast<unsigned>(ctx.seed()));
+            } catch (const std::runtime_error& e) {
+              throw InputError(seq.main().colorPath(first), e.what());
+            }
+            StageOutput& out = ctx.openOutput({{"sequence", seqDir}});
+            OrderedJson frames = OrderedJson::array();
+            Progress progress("oracle parse", seq.frameCount());
+            for (int f = 0; f < seq.frameCount(); ++f) {
+              const cv::Mat labels = seq.readGtLabels(f);
+              out.write("labels/" + frameFileName(f, ".png"), [&](const fs::path& t) { writePng(t, labels); });
+              frames.push_back(labelFractions(labels, f));
+              progress.tick();
+            }
+            out.writeJson("colors.json", colors.toJson());
+            out.write("floor.json", [&](const fs::path& t) { writeWorldFrame(t, world); });
+            OrderedJson report;
+            report["stage"] = "parse";
+            report["source"] = "oracle: gt/labels";
+            report["first_frame"] = first;
+            report["frames"] = seq.frameCount();
+            report["per_frame"] = frames;
+            out.writeJson("report.json", report);
+          }};
+}
 
 
 StageCommand trackBodyCommand() {
@@ -45,14 +111,7 @@ StageCommand trackBodyCommand() {
                                             std::to_string(seq.frameCount()) + " frames)");
             }
             const JointTrack gtTrack = readJointTrack(gtJoints, seq.frameCount());
-            const OrderedJson info = readJsonFile(gtInfo);
-            const std::vector<double> T = jsonField<std::vector<double>>(info, "world_to_main", gtInfo);
-            if (T.size() != 16) throw InputError(gtInfo, "\"world_to_main\" must hold 16 numbers");
-            WorldFrame world;
-            for (int r = 0; r < 4; ++r)
-              for (int c = 0; c < 4; ++c) world.worldToMain(r, c) = T[4 * r + c];
-            world.floor = floorOfWorldToMain(world.worldToMain);
-            world.sourceFrame = range.first;
+            const WorldFrame world = gtWorldFrame(gtInfo, range.first);
 
             StageOutput& out = ctx.openOutput({{"sequence", seqDir}});
             PoseSequence poses = all;
@@ -76,5 +135,5 @@ StageCommand trackBodyCommand() {
 
 int main(int argc, char** argv) {
   return runStageCommands(argc, argv, "oracle", "write a stage's artifact from the ground truth",
-                          {trackBodyCommand()});
+                          {trackBodyCommand(), parseCommand()});
 }

@@ -14,8 +14,7 @@
 #include "io/JointTrack.h"
 #include "io/PngIO.h"
 #include "io/RgbdSequence.h"
-#include "scene/FloorDetection.h"
-#include "scene/PersonMask.h"
+#include "scene/FirstFrame.h"
 #include "stage/Stage.h"
 #include "track/TrackPreview.h"
 #include "track/TrackingLoop.h"
@@ -31,8 +30,10 @@ int main(int argc, char** argv) {
       "the depth observation, and 6 ICP iterations of l_data E_data + l_behind E_behind + "
       "l_pri E_pri from a constant-velocity prediction, with an online failure check and a "
       "coarse-to-fine recovery (libcore/track/README.md). The first frame is fitted coarse "
-      "to fine from the A-pose standing on the floor under the person, facing the camera. "
-      "Writes poses.json (world frame, first_frame), body.body (the body used), joints.json "
+      "to fine from the A-pose standing on the floor under the person, facing the camera, "
+      "with the body's shape when the body has shape blend shapes (the embedded default body). "
+      "Writes poses.json (world frame, first_frame), body.body (the body used, at the fitted "
+      "shape), joints.json "
       "(main camera, the format of gt/joints.json), floor.json, frames.csv (per frame: each "
       "term, pairs, explained share, failures, milliseconds) and preview PNGs of the body over "
       "the depth. The loop's state is checkpointed every track.checkpoint_every frames: a "
@@ -64,29 +65,11 @@ int main(int argc, char** argv) {
     const TrackFailureParams failureParams = TrackFailureParams::fromConfig(config);
 
     // The floor and the world frame: given, or found on the first frame under the person.
-    WorldFrame world;
     const cv::Mat firstDepth = seq.readDepthMetres(range.first);
-    if (a.given("floor")) {
-      world = readWorldFrame(a.value("floor"));
-    } else {
-      FloorFit fit;
-      try {
-        fit = detectFloor(firstDepth, camera, FloorParams::fromConfig(config));
-      } catch (const std::runtime_error& e) {
-        throw InputError(seq.main().depthPath(range.first), e.what());
-      }
-      Eigen::Vector3d subject;
-      try {
-        const PersonMask person = personMask(firstDepth, camera, fit.plane, maskParams);
-        subject = personCentroid(firstDepth, person.mask, camera);
-      } catch (const std::runtime_error& e) {
-        throw InputError(seq.main().depthPath(range.first), e.what());
-      }
-      world = worldFrameFromFloor(fit.plane, subject);
-      world.inliers = fit.inliers;
-      world.rmsM = fit.rmsM;
-      world.sourceFrame = range.first;
-    }
+    const WorldFrame world = a.given("floor") ? readWorldFrame(a.value("floor"))
+                                              : findWorldFrame(firstDepth, camera, FloorParams::fromConfig(config),
+                                                               maskParams, range.first,
+                                                               seq.main().depthPath(range.first));
 
     StageOutput& out = ctx.openOutput(inputs);
     BodyTracker tracker(model, Eigen::VectorXd(), &prior, trackParams, camera);
@@ -142,9 +125,7 @@ int main(int argc, char** argv) {
             makeDepthObservation(depth, person.mask, camera, world.worldToMain, depthParams);
         FrameTrackRecord rec;
         if (f == range.first) {  // the A-pose on the floor under the person, facing the camera
-          const BodyTrackResult r = tracker.hasShapeSpace()
-                                        ? tracker.fitWithShape(obs, aPose(45.0))
-                                        : tracker.fit(obs, aPose(45.0), failureParams.recoveryRounds + 2);
+          const BodyTrackResult r = tracker.initialise(obs, failureParams.recoveryRounds + 2);
           loop.reset(r.pose);
           if (tracker.hasShapeSpace()) {
             std::string fitted;

@@ -40,3 +40,7 @@ add_dependencies(test_track_body_cli simulcap-track-body simulcap-synth)
 simulcap_test(test_eval_oracle_cli SOURCES test_eval_oracle_cli.cpp FIXTURE synth-tiny
               DEPS simulcap_io nlohmann_json::nlohmann_json)
 add_dependencies(test_eval_oracle_cli simulcap-eval simulcap-oracle simulcap-testscene simulcap-synth)
+
+simulcap_test(test_parse_cli SOURCES test_parse_cli.cpp FIXTURE synth-tiny
+              DEPS simulcap_io nlohmann_json::nlohmann_json opencv_imgcodecs)
+add_dependencies(test_parse_cli simulcap-parse simulcap-eval simulcap-oracle simulcap-synth)

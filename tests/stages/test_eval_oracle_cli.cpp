@@ -5,8 +5,7 @@
 
 #include <fstream>
 
-#include "CliTest.h"
-#include "SynthFixture.h"
+#include "TinySequenceCliTest.h"
 #include "base/Json.h"
 #include "io/JointTrack.h"
 #include "io/RgbdSequence.h"
@@ -14,16 +13,7 @@
 namespace simulcap::test {
 namespace {
 
-class EvalOracleCli : public CliTest {
- protected:
-  void SetUp() override {
-    CliTest::SetUp();
-    std::string error;
-    seq_ = synthFixture(kSynthTiny, &error);
-    ASSERT_FALSE(seq_.empty()) << error;
-  }
-  fs::path seq_;
-};
+class EvalOracleCli : public TinySequenceCliTest {};
 
 TEST_F(EvalOracleCli, TheOracleIsTheTruthAndAShiftIsMeasuredExactly) {
   ASSERT_EQ(run("oracle", {"track-body", seq_.string(), "--frames", "performance", "--output",

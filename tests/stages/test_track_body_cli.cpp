@@ -6,10 +6,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "CliTest.h"
+#include "TinySequenceCliTest.h"
 #include "base/Files.h"
 #include "base/Json.h"
-#include "SynthFixture.h"
 #include "body/BodyModelIO.h"
 #include "io/JointTrack.h"
 #include "io/RgbdSequence.h"
@@ -18,16 +17,7 @@
 namespace simulcap::test {
 namespace {
 
-class TrackBodyCli : public test::CliTest {
- protected:
-  void SetUp() override {
-    test::CliTest::SetUp();
-    std::string error;
-    seq_ = test::synthFixture(test::kSynthTiny, &error);
-    ASSERT_FALSE(seq_.empty()) << error;
-  }
-  fs::path seq_;
-};
+class TrackBodyCli : public TinySequenceCliTest {};
 
 TEST_F(TrackBodyCli, WritesPosesJointsFloorFramesAndPreviews) {
   // The wide search off for time: the tiny sequence turns 16 degrees a frame and loses
