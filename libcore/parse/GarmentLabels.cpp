@@ -95,6 +95,21 @@ cv::Mat majorityFilter(const cv::Mat& labels, const cv::Mat& mask, int radius) {
   return out;
 }
 
+cv::Mat colorizeParts(const cv::Mat& partImage) {
+  cv::Mat lut(1, 256, CV_8UC3, cv::Scalar(0, 0, 0));
+  const int parts = static_cast<int>(BodyPart::kCount);
+  for (int p = 0; p < parts; ++p) {  // hues spread so that neighbouring parts differ
+    const int hue = (p * 7 % parts) * 180 / parts;
+    cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar(hue, 200, 230)), bgr;
+    cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
+    lut.at<cv::Vec3b>(0, p + 1) = bgr.at<cv::Vec3b>(0, 0);
+  }
+  cv::Mat parts3, out;
+  cv::cvtColor(partImage, parts3, cv::COLOR_GRAY2BGR);
+  cv::LUT(parts3, lut, out);
+  return out;
+}
+
 OrderedJson labelFractions(const cv::Mat& labels, int frame) {
   OrderedJson row;
   row["frame"] = frame;

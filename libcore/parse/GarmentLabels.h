@@ -49,6 +49,9 @@ cv::Mat firmPrior(const cv::Mat& partImage, const cv::Mat& personMask, int erode
 /// Counts by box filters (OpenCV), one per label.
 cv::Mat majorityFilter(const cv::Mat& labels, const cv::Mat& mask, int radius);
 
+/// @brief A picture of @p partImage (renderPartImage): each part its own hue, 0 black.
+cv::Mat colorizeParts(const cv::Mat& partImage);
+
 /// @brief report.json's row of frame @p frame: each label's share of the person pixels of
 /// @p labels and their count.
 OrderedJson labelFractions(const cv::Mat& labels, int frame);

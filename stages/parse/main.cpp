@@ -82,12 +82,21 @@ int main(int argc, char** argv) {
     // The prior and the colour model, from the first frame.
     const cv::Mat firstMask = maskOf(firstDepth, first);
     const cv::Mat firstColor = seq.readColor(first);
+    const auto t0 = std::chrono::steady_clock::now();
     const PosePrior posePrior = PosePrior::read(defaultPosePriorFile());
     const BodyTrackParams trackParams = BodyTrackParams::fromConfig(config);
     BodyTracker tracker(model, Eigen::VectorXd(), &posePrior, trackParams, camera);
     const DepthObservation obs = makeDepthObservation(firstDepth, firstMask, camera, world.worldToMain, depthParams);
-    const BodyTrackResult fitted =
-        tracker.initialise(obs, TrackFailureParams::fromConfig(config).recoveryRounds + 2);
+    const TrackFailureParams failure = TrackFailureParams::fromConfig(config);
+    const BodyTrackResult fitted = tracker.initialise(obs, failure.recoveryRounds + 2);
+    if (fitted.energies.explainedShare < failure.explainedShare) {
+      throw InputError(seq.main().depthPath(first),
+                       "no person found: the body fitted to this frame explains " +
+                           std::to_string(static_cast<int>(100 * fitted.energies.explainedShare)) +
+                           " % of the depth in the person mask (track.failure_explained_share: " +
+                           std::to_string(static_cast<int>(100 * failure.explainedShare)) + " %)");
+    }
+    const auto t1 = std::chrono::steady_clock::now();
     const cv::Mat parts = renderPartImage(model, tracker.shape(), fitted.pose, camera, world.worldToMain);
     const cv::Mat prior = firmPrior(parts, firstMask, erodePx);
     GarmentColorModel colors;
@@ -97,15 +106,16 @@ int main(int argc, char** argv) {
       throw InputError(seq.main().colorPath(first), e.what());
     }
 
+    const auto t2 = std::chrono::steady_clock::now();
     StageOutput& out = ctx.openOutput(inputs);
     out.writeJson("colors.json", colors.toJson());
     out.write("floor.json", [&](const fs::path& t) { writeWorldFrame(t, world); });
     {
-      cv::Mat priorView = prior.clone();
-      priorView.setTo(4, prior == kLabelUndecided);  // undecided: its own colour
+      cv::Mat priorView = colorizeLabels(prior);
+      priorView.setTo(cv::Scalar(110, 110, 110), prior == kLabelUndecided);  // by colour: grey
       std::vector<SheetCell> cells = {{firstColor, "colour, frame " + std::to_string(first)},
-                                      {colorizeLabels(priorView), "prior (4 = by colour)", true},
-                                      {colorizeLabels(parts), "body parts", true}};
+                                      {colorizeParts(parts), "the fitted body's parts", true},
+                                      {priorView, "prior (grey: by colour)", true}};
       ContactSheetOptions o;
       o.columns = 3;
       o.thumbWidth = 320, o.thumbHeight = 240;
@@ -150,8 +160,11 @@ int main(int argc, char** argv) {
     report["frames"] = seq.frameCount();
     report["classified_now"] = classified;
     report["classify_frames_per_s"] = classified > 0 ? classified / classifySeconds : 0.0;
+    report["first_frame_s"] = {{"body_fit", std::chrono::duration<double>(t1 - t0).count()},
+                               {"prior_and_color_model", std::chrono::duration<double>(t2 - t1).count()}};
     report["note"] = "label fractions of each frame's person pixels; frames per second of the colour "
-                     "classification and clean-up alone (no I/O, no person mask), this run's frames";
+                     "classification and clean-up alone (no I/O, no person mask), this run's frames; the "
+                     "first frame's body fit (the tracker's initialisation) and prior plus colour model";
     report["per_frame"] = frames;
     out.writeJson("report.json", report);
     ContactSheetOptions o;

@@ -3,6 +3,7 @@
 // identical labels for any thread count and after a kill, and bad input.
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
 #include "TinySequenceCliTest.h"
@@ -77,6 +78,18 @@ TEST_F(ParseCli, BadInputExitsTwoNamingTheFileAndWritesNothing) {
                    color.filename().string(), "colour");
   EXPECT_FALSE(fs::exists(tmp_ / "o"));
   EXPECT_FALSE(fs::exists(tmp_ / "o.partial"));
+  // No person: three spheres on a floor.
+  ASSERT_EQ(run("testscene", {"--output", (tmp_ / "spheres").string(), "--quiet"}).code, 0);
+  EXPECT_BAD_INPUT(run("parse", {(tmp_ / "spheres").string(), "--output", (tmp_ / "o").string()}),
+                   "depth", "no person");
+  EXPECT_FALSE(fs::exists(tmp_ / "o"));
+  // A later frame's colour unreadable: named, and no artifact.
+  fs::copy(seq_, tmp_ / "broken", fs::copy_options::recursive);
+  const fs::path late = RgbdSequence::open(tmp_ / "broken").main().colorPath(seq.frameCount() - 2);
+  std::ofstream(late, std::ios::trunc) << "not a png";
+  EXPECT_BAD_INPUT(run("parse", {(tmp_ / "broken").string(), "--output", (tmp_ / "o").string()}),
+                   late.filename().string(), "");
+  EXPECT_FALSE(fs::exists(tmp_ / "o"));
   EXPECT_BAD_INPUT(run("parse", {(tmp_ / "missing").string(), "--output", (tmp_ / "o").string()}), "missing", "");
   EXPECT_BAD_INPUT(run("parse", {seq_.string(), "--set", "parse.no_such_key=1", "--output", (tmp_ / "o").string()}),
                    "parse.no_such_key", "");
