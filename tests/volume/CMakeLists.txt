@@ -1,3 +1,6 @@
 if(TARGET simulcap_volume)
   simulcap_test(test_volume_io SOURCES test_vdb_io.cpp DEPS simulcap_volume)
 endif()
+if(TARGET simulcap_volume)
+  simulcap_test(test_canonical_tsdf SOURCES test_canonical_tsdf.cpp DEPS simulcap_volume simulcap_mesh)
+endif()
