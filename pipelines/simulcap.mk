@@ -18,8 +18,8 @@
 # A replacement must accept the same arguments and write the same artifact.
 #
 # Stages so far: inspect (validation report + contact sheet), for synthetic sequences a
-# preview of the ground-truth canonical avatar, parse (garment labels) and track-body (first
-# form). Each later stage adds a rule
+# preview of the ground-truth canonical avatar, parse (garment labels), track-body (first
+# form) and fuse (part 1: the canonical volumes from track-body's poses). Each later stage adds a rule
 # of the same shape: RUN/<stage>/stage.json depends on the previous artifacts, the stage's
 # executable and RUN/.flags.
 
@@ -47,6 +47,10 @@ TRACK_BODY_ARGS ?=
 # (--floor FILE, --body FILE.body).
 PARSE ?= $(BIN)/simulcap-parse
 PARSE_ARGS ?=
+# fuse (part 1): the canonical TSDF and parsing volume from the poses of RUN/track-body
+# (TRACK_BODY="$(BIN)/simulcap-oracle track-body" for the true ones) and parse's labels.
+FUSE ?= $(BIN)/simulcap-fuse
+FUSE_ARGS ?=
 EVAL ?= $(BIN)/simulcap-eval
 
 COMMON := $(foreach c,$(CONFIG),--config $(c)) $(foreach s,$(SET),--set $(s)) \
@@ -56,7 +60,7 @@ COMMON := $(foreach c,$(CONFIG),--config $(c)) $(foreach s,$(SET),--set $(s)) \
 SEQ_FILES := $(SEQ)/camera.json $(wildcard $(SEQ)/sequence.json $(SEQ)/timestamps.txt \
              $(SEQ)/depth/*.png $(SEQ)/color/*.png)
 
-.PHONY: all inspect canonical capture parse track-body evaluate clean
+.PHONY: all inspect canonical capture parse track-body fuse evaluate clean
 .DELETE_ON_ERROR:
 
 # canonical: a picture of the ground-truth canonical avatar (synthetic sequences only).
@@ -65,7 +69,7 @@ all: inspect $(if $(CANONICAL),canonical)
 
 # capture: the capture stages, for a sequence of a person (a turn-around, then a
 # performance); `all` stays the checks and previews any sequence has.
-capture: parse track-body
+capture: parse track-body fuse
 
 # evaluate: every capture artifact against the ground truth (synthetic sequences), into
 # RUN/eval/<stage>/report.json.
@@ -110,6 +114,13 @@ track-body: $(RUN)/track-body/stage.json
 
 $(RUN)/track-body/stage.json: $(SEQ_FILES) $(CONFIG) $(RUN)/.flags $(firstword $(TRACK_BODY))
 	$(TRACK_BODY) $(SEQ) --output $(RUN)/track-body $(TRACK_BODY_ARGS) $(COMMON)
+
+fuse: $(RUN)/fuse/stage.json
+
+$(RUN)/fuse/stage.json: $(RUN)/parse/stage.json $(RUN)/track-body/stage.json $(RUN)/.flags $(firstword $(FUSE))
+	$(FUSE) $(SEQ) --parse $(RUN)/parse --floor $(RUN)/track-body/floor.json \
+	  --poses $(RUN)/track-body/poses.json --body $(RUN)/track-body/body.body \
+	  --output $(RUN)/fuse $(FUSE_ARGS) $(COMMON)
 
 clean:
 	rm -rf $(RUN)

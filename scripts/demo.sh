@@ -36,5 +36,6 @@ demo: done.
   canonical avatar   $RUN/canonical/dressed.png (ground truth, first turn-around frame)
   garment labels     $RUN/parse/ (labels/, colors.json, prior.png, sheet.png)
   body tracking      $RUN/track-body/ (poses.json, joints.json, frames.csv, preview_*.png)
+  canonical volumes  $RUN/fuse/ (tsdf.vdb, parsing.vdb, surface.ply, surface.png, slices.png)
   evaluations        $RUN/eval/parse/report.json (label IoU), $RUN/eval/track-body/report.json (MPJPE, front share, lost frames)
 TXT

@@ -44,3 +44,7 @@ add_dependencies(test_eval_oracle_cli simulcap-eval simulcap-oracle simulcap-tes
 simulcap_test(test_parse_cli SOURCES test_parse_cli.cpp FIXTURE synth-tiny
               DEPS simulcap_io nlohmann_json::nlohmann_json opencv_imgcodecs)
 add_dependencies(test_parse_cli simulcap-parse simulcap-eval simulcap-oracle simulcap-synth simulcap-testscene)
+
+simulcap_test(test_fuse_cli SOURCES test_fuse_cli.cpp FIXTURE synth-tiny
+              DEPS simulcap_io nlohmann_json::nlohmann_json)
+add_dependencies(test_fuse_cli simulcap-fuse simulcap-oracle simulcap-synth)

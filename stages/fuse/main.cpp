@@ -1,0 +1,262 @@
+// simulcap-fuse (part 1, issue 15): the canonical TSDF and parsing volume of the turn-around
+// from given body poses (paper Sec. 3): every turn-around frame's depth, inside its person
+// mask, fused into a band around the canonical body (libcore/volume/CanonicalTsdf.h), each
+// voxel warped by the body's skinning; the parse labels and colours voted near the surface.
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+
+#include <openvdb/tools/VolumeToMesh.h>
+
+#include "base/Error.h"
+#include "base/Files.h"
+#include "base/Json.h"
+#include "base/Log.h"
+#include "body/BodyMesh.h"
+#include "body/BodyModelIO.h"
+#include "image/Colorize.h"
+#include "io/PlyIO.h"
+#include "io/PngIO.h"
+#include "io/RgbdSequence.h"
+#include "render/MeshPreview.h"
+#include "scene/PersonMask.h"
+#include "scene/WorldFrame.h"
+#include "stage/Stage.h"
+#include "volume/BodyWarp.h"
+#include "volume/CanonicalTsdf.h"
+#include "volume/VdbIO.h"
+#include "volume/VolumePreview.h"
+
+using namespace simulcap;
+
+namespace {
+
+CanonicalTsdfParams tsdfParams(const Config& c) {
+  CanonicalTsdfParams p;
+  p.voxelM = c.get<double>("fuse.voxel_m");
+  p.truncationM = c.get<double>("fuse.truncation_m");
+  p.bandOutsideM = c.get<double>("fuse.band_outside_m");
+  p.bandInsideM = c.get<double>("fuse.band_inside_m");
+  p.minViewCos = c.get<double>("fuse.min_view_cos");
+  p.referenceDepthM = c.get<double>("fuse.reference_depth_m");
+  p.maxWeight = c.get<double>("fuse.max_weight");
+  if (!(p.voxelM > 0) || !(p.truncationM > 0) || !(p.bandOutsideM > 0) || !(p.bandInsideM > 0) ||
+      !(p.referenceDepthM > 0) || !(p.maxWeight > 0)) {
+    throw UsageError("config: fuse.voxel_m, truncation_m, band_*_m, reference_depth_m and max_weight must be > 0");
+  }
+  return p;
+}
+
+/// @brief The total turn (radians) of the root about the vertical over @p poses.
+double totalTurn(const std::vector<BodyPose>& poses) {
+  double turn = 0;
+  for (std::size_t i = 1; i < poses.size(); ++i) {
+    const Eigen::Vector3d a = axisAngleToMatrix(poses[i - 1].rotations[0]) * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d b = axisAngleToMatrix(poses[i].rotations[0]) * Eigen::Vector3d::UnitZ();
+    turn += std::abs(std::atan2(a.z() * b.x() - a.x() * b.z(), a.x() * b.x() + a.z() * b.z()));
+  }
+  return turn;
+}
+
+/// @brief The zero level set of @p tsdf as a mesh, each vertex coloured by the most frequent
+/// label of the parsing grids at it.
+TriMesh surfaceOf(const openvdb::FloatGrid& tsdf, const std::array<openvdb::FloatGrid::Ptr, 3>& labels) {
+  std::vector<openvdb::Vec3s> points;
+  std::vector<openvdb::Vec3I> triangles;
+  std::vector<openvdb::Vec4I> quads;
+  openvdb::tools::volumeToMesh(tsdf, points, triangles, quads, 0.0, 0.0, true);
+  TriMesh m;
+  for (const auto& p : points) m.vertices.emplace_back(p.x(), p.y(), p.z());
+  for (const auto& t : triangles) m.faces.emplace_back(t[0], t[2], t[1]);  // OpenVDB winds the other way
+  for (const auto& q : quads) {
+    m.faces.emplace_back(q[0], q[2], q[1]);
+    m.faces.emplace_back(q[0], q[3], q[2]);
+  }
+  for (const Vec3f& v : m.vertices) {
+    const openvdb::Coord c = openvdb::Coord::round(tsdf.transform().worldToIndex(openvdb::Vec3d(v.x(), v.y(), v.z())));
+    int best = 0;
+    float most = 0.0f;
+    for (int l = 0; l < 3; ++l) {
+      const float f = labels[l]->tree().getValue(c);
+      if (f > most) most = f, best = l + 1;
+    }
+    const cv::Vec3b bgr = labelColor(best);
+    m.colors.push_back(Rgb8{bgr[2], bgr[1], bgr[0]});
+  }
+  return m;
+}
+
+void writeState(const fs::path& path, int nextFrame, const std::vector<float>& state) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    const std::int64_t header[2] = {nextFrame, static_cast<std::int64_t>(state.size())};
+    out.write(reinterpret_cast<const char*>(header), sizeof header);
+    out.write(reinterpret_cast<const char*>(state.data()), static_cast<std::streamsize>(state.size() * sizeof(float)));
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+  }
+  fs::rename(tmp, path);
+}
+
+bool readState(const fs::path& path, std::size_t expected, int& nextFrame, std::vector<float>& state) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  std::int64_t header[2] = {0, 0};
+  in.read(reinterpret_cast<char*>(header), sizeof header);
+  if (!in || header[1] != static_cast<std::int64_t>(expected)) throw InputError(path, "a checkpoint of another band");
+  state.resize(expected);
+  in.read(reinterpret_cast<char*>(state.data()), static_cast<std::streamsize>(expected * sizeof(float)));
+  if (!in) throw InputError(path, "truncated");
+  nextFrame = static_cast<int>(header[0]);
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CommandSpec spec;
+  spec.name = "fuse";
+  spec.summary = "the canonical TSDF and parsing volume of the turn-around, from given poses";
+  spec.description =
+      "Part 1 of the fuse stage (issue 15): the body poses are given (--poses with their "
+      "--body, e.g. simulcap-oracle track-body's or simulcap-track-body's). The canonical "
+      "frame is the main camera's at the first turn-around frame, the body posed there. A "
+      "band around that body (fuse.band_outside_m out, fuse.band_inside_m in, fuse.voxel_m "
+      "voxels) holds the TSDF; each voxel is skinned like the nearest body vertex and warped "
+      "to every turn-around frame by the joints' relative transforms, then updated "
+      "projectively from that frame's depth inside its person mask (libcore/volume/"
+      "CanonicalTsdf.h). Near the surface it votes the frame's parse label and colour. "
+      "Writes tsdf.vdb (tsdf, weight), parsing.vdb (upper, lower, skin, color), surface.ply "
+      "(the zero level set, canonical main-camera coordinates, coloured by label), "
+      "report.json (per-frame timing), surface.png and slices.png. Checkpointed every "
+      "fuse.checkpoint_every frames: a killed run resumes to the same files.";
+  spec.configSections = {"person", "fuse"};
+  spec.positional("SEQ", "the RGBD sequence folder");
+  spec.option("parse", "DIR", "the parse artifact (labels/%06d.png)");
+  spec.option("floor", "FILE.json", "floor.json of the run (e.g. RUN/parse/floor.json)");
+  spec.option("poses", "FILE.json", "body poses covering the turn-around (world frame)");
+  spec.option("body", "FILE.body", "the body the poses move");
+
+  return runStage(argc, argv, spec, [](StageContext& ctx) {
+    const Arguments& a = ctx.args();
+    for (const char* k : {"parse", "floor", "poses", "body"}) {
+      if (!a.given(k)) throw UsageError(std::string("--") + k + " is required (part 1 fuses given poses)");
+    }
+    const fs::path seqDir = a.positional(0), parseDir = a.value("parse");
+    const fs::path posesFile = a.value("poses"), bodyFile = a.value("body");
+    const RgbdSequence seq = RgbdSequence::open(seqDir);
+    if (!seq.turnaround()) throw InputError(seqDir / "sequence.json", "no turn-around range");
+    const FrameRange range = *seq.turnaround();
+    const PinholeCamera& camera = seq.camera().intrinsics;
+    const WorldFrame world = readWorldFrame(a.value("floor"));
+    const BodyModel model = readBodyModel(bodyFile);
+    const PoseSequence poses = readPoseSequence(posesFile);
+    requirePosesMatchBody(poses, bodyRestJoints(model), posesFile, bodyFile);
+    if (poses.firstFrame > range.first || poses.firstFrame + static_cast<int>(poses.frames.size()) < range.end) {
+      throw InputError(posesFile, "does not cover the turn-around, frames " + std::to_string(range.first) + "-" +
+                                      std::to_string(range.end - 1));
+    }
+    const std::vector<BodyPose> turn(poses.frames.begin() + (range.first - poses.firstFrame),
+                                     poses.frames.begin() + (range.end - poses.firstFrame));
+    if (totalTurn(turn) < M_PI / 2) {
+      throw InputError(posesFile, "the turn-around turns " + std::to_string(static_cast<int>(totalTurn(turn) * 180 / M_PI)) +
+                                      " degrees, less than a quarter turn");
+    }
+    for (int f = range.first; f < range.end; ++f) {
+      const fs::path p = parseDir / "labels" / frameFileName(f, ".png");
+      if (!fs::is_regular_file(p)) throw InputError(p, "missing");
+    }
+    const Config& config = ctx.config();
+    const CanonicalTsdfParams params = tsdfParams(config);
+    const PersonMaskParams maskParams = PersonMaskParams::fromConfig(config);
+    const int checkpointEvery = config.get<int>("fuse.checkpoint_every");
+    if (checkpointEvery < 0) throw UsageError("config: fuse.checkpoint_every must be >= 0");
+
+    // The canonical body: posed at the first turn-around frame, in main-camera coordinates.
+    const SkinningModel skinning = SkinningModel::prepare(model);
+    const TriMesh canonicalBody =
+        transformMesh(posedBodyMesh(model, turn.front(), Eigen::VectorXd()), world.worldToMain.cast<float>());
+    const auto t0 = std::chrono::steady_clock::now();
+    CanonicalTsdf tsdf(canonicalBody, pointSkinsOf(model), params);
+    const double setupS = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+    StageOutput& out = ctx.openOutput({{"sequence", seqDir}, {"parse", parseDir}, {"floor", a.value("floor")},
+                                       {"poses", posesFile}, {"body", bodyFile}});
+    const fs::path checkpoint = out.checkpointDir() / "fuse.bin";
+    int start = range.first;
+    std::vector<float> state;
+    if (readState(checkpoint, 9 * static_cast<std::size_t>(tsdf.voxelCount()), start, state)) {
+      if (start <= range.first || start > range.end) throw InputError(checkpoint, "does not match the turn-around");
+      tsdf.restore(state);
+      logInfo("fuse: resuming at frame " + std::to_string(start));
+    }
+    OrderedJson frames = OrderedJson::array();
+    const fs::path framesLog = out.checkpointDir() / "frames.json";
+    if (start > range.first && fs::is_regular_file(framesLog)) frames = readJsonFile(framesLog);
+    {
+      auto step = ctx.step("integrate");
+      Progress progress("fuse", range.size());
+      progress.setDone(start - range.first);
+      for (int f = start; f < range.end; ++f) {
+        const auto a0 = std::chrono::steady_clock::now();
+        cv::Mat depth = seq.readDepthMetres(f);
+        const cv::Mat labels = readLabelPng(parseDir / "labels" / frameFileName(f, ".png"));
+        if (labels.size() != depth.size()) throw InputError(parseDir / "labels" / frameFileName(f, ".png"), "size differs from the depth");
+        const cv::Mat color = seq.readColor(f);
+        cv::Mat mask;
+        try {
+          mask = personMask(depth, camera, world.floor, maskParams).mask;
+        } catch (const std::runtime_error& e) {
+          throw InputError(seq.main().depthPath(f), e.what());
+        }
+        depth.setTo(0.0f, mask == 0);
+        const auto a1 = std::chrono::steady_clock::now();
+        const auto warps =
+            relativeJointTransforms(skinning, Eigen::VectorXd(), turn.front(), turn[f - range.first], world.worldToMain);
+        const TsdfFrameStats s = tsdf.integrate(warps, depth, camera, cv::Mat(), labels, color);
+        const auto a2 = std::chrono::steady_clock::now();
+        OrderedJson row;
+        row["frame"] = f;
+        row["read_and_mask_ms"] = std::chrono::duration<double, std::milli>(a1 - a0).count();
+        row["integrate_ms"] = std::chrono::duration<double, std::milli>(a2 - a1).count();
+        row["updated_voxels"] = s.updated;
+        row["labelled_voxels"] = s.labelled;
+        frames.push_back(row);
+        if (checkpointEvery > 0 && (f - range.first + 1) % checkpointEvery == 0 && f + 1 < range.end) {
+          writeJsonAtomic(framesLog, frames);
+          writeState(checkpoint, f + 1, tsdf.state());
+        }
+        progress.tick();
+      }
+    }
+    const auto e0 = std::chrono::steady_clock::now();
+    const openvdb::FloatGrid::Ptr distance = tsdf.distanceGrid();
+    const std::array<openvdb::FloatGrid::Ptr, 3> labels = {tsdf.labelGrid(1), tsdf.labelGrid(2), tsdf.labelGrid(3)};
+    const TriMesh surface = surfaceOf(*distance, labels);
+    openvdb::MetaMap meta;
+    meta.insertMeta("first_frame", openvdb::Int32Metadata(range.first));
+    meta.insertMeta("frame", openvdb::StringMetadata("canonical: main camera at the first turn-around frame"));
+    out.write("tsdf.vdb", [&](const fs::path& t) { writeVdb(t, {distance, tsdf.weightGrid()}, meta); });
+    out.write("parsing.vdb", [&](const fs::path& t) {
+      writeVdb(t, {labels[0], labels[1], labels[2], tsdf.colorGrid()}, meta);
+    });
+    out.write("surface.ply", [&](const fs::path& t) { writePly(t, surface); });
+    MeshPreviewOptions view;
+    view.views = 4;
+    const cv::Mat png = renderMeshPreview({&surface}, view);
+    out.write("surface.png", [&](const fs::path& t) { writePng(t, png); });
+    const cv::Mat slices = renderVolumeSlices(*distance, static_cast<float>(params.truncationM));
+    out.write("slices.png", [&](const fs::path& t) { writePng(t, slices); });
+    OrderedJson report;
+    report["stage"] = "fuse";
+    report["first_frame"] = range.first;
+    report["frames"] = range.size();
+    report["band_voxels"] = tsdf.voxelCount();
+    report["setup_s"] = setupS;
+    report["extract_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - e0).count();
+    report["surface_vertices"] = static_cast<int>(surface.vertices.size());
+    report["per_frame"] = frames;
+    out.writeJson("report.json", report);
+  });
+}

@@ -1,0 +1,63 @@
+// simulcap-fuse (part 1) on the shared tiny sequence with the ground-truth poses (the
+// track-body oracle) and parse's labels: the artifact's files, a closed surface near the
+// camera where the person stands, identical files after a kill, and bad input.
+#include <gtest/gtest.h>
+
+#include "TinySequenceCliTest.h"
+#include "base/Json.h"
+#include "io/PlyIO.h"
+#include "io/RgbdSequence.h"
+
+namespace simulcap::test {
+namespace {
+
+class FuseCli : public TinySequenceCliTest {
+ protected:
+  void SetUp() override {
+    TinySequenceCliTest::SetUp();
+    ASSERT_EQ(run("oracle", {"track-body", seq_.string(), "--output", (tmp_ / "run/track-body").string(), "--quiet"}).code, 0);
+    ASSERT_EQ(run("oracle", {"parse", seq_.string(), "--output", (tmp_ / "run/parse").string(), "--quiet"}).code, 0);
+  }
+  std::vector<std::string> args(const std::string& out) const {
+    return {seq_.string(), "--parse", (tmp_ / "run/parse").string(), "--floor", (tmp_ / "run/track-body/floor.json").string(),
+            "--poses", (tmp_ / "run/track-body/poses.json").string(), "--body", (tmp_ / "run/track-body/body.body").string(),
+            "--set", "fuse.checkpoint_every=4", "--output", (tmp_ / out).string(), "--quiet"};
+  }
+};
+
+TEST_F(FuseCli, FusesTheTurnAroundAndResumesToTheSameFiles) {
+  const RunResult r = run("fuse", args("a"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"tsdf.vdb", "parsing.vdb", "surface.ply", "report.json", "surface.png", "slices.png", "stage.json"}) {
+    EXPECT_TRUE(fs::is_regular_file(tmp_ / "a" / f)) << f;
+  }
+  const TriMesh surface = readPly(tmp_ / "a/surface.ply");
+  ASSERT_GT(surface.vertices.size(), 10000u);
+  Eigen::Vector3f lo = surface.vertices[0], hi = lo;
+  for (const Vec3f& v : surface.vertices) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+  EXPECT_GT(hi.y() - lo.y(), 1.4f);  // a standing person's height, camera y down
+  EXPECT_LT(hi.y() - lo.y(), 2.1f);
+  EXPECT_GT(lo.z(), 1.5f);            // in front of the camera, 2.5 m away
+  EXPECT_LT(hi.z(), 3.5f);
+  const OrderedJson report = readJsonFile(tmp_ / "a/report.json");
+  EXPECT_EQ(static_cast<int>(report["per_frame"].size()), RgbdSequence::open(seq_).turnaround()->size());
+
+  EXPECT_NE(run("fuse", args("b"), "SIMULCAP_ABORT_AFTER_WRITES=1").code, 0);
+  ASSERT_EQ(run("fuse", args("b")).code, 0);
+  for (const char* f : {"tsdf.vdb", "parsing.vdb", "surface.ply"}) {
+    EXPECT_TRUE(readAll(tmp_ / "a" / f) == readAll(tmp_ / "b" / f)) << f;
+  }
+}
+
+TEST_F(FuseCli, BadInputExitsTwoNamingTheFileAndWritesNothing) {
+  std::vector<std::string> a = args("o");
+  a[2] = (tmp_ / "nowhere").string();  // --parse without labels
+  EXPECT_BAD_INPUT(run("fuse", a), "labels", "missing");
+  a = args("o");
+  a[8] = (tmp_ / "run/parse/floor.json").string();  // --body: not a body file
+  EXPECT_BAD_INPUT(run("fuse", a), "floor.json", "");
+  EXPECT_FALSE(fs::exists(tmp_ / "o"));
+}
+
+}  // namespace
+}  // namespace simulcap::test
