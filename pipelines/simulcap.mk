@@ -64,7 +64,7 @@ SEQ_FILES := $(SEQ)/camera.json $(wildcard $(SEQ)/sequence.json $(SEQ)/timestamp
 .DELETE_ON_ERROR:
 
 # canonical: a picture of the ground-truth canonical avatar (synthetic sequences only).
-CANONICAL := $(wildcard $(SEQ)/gt/canonical/dressed.ply)
+CANONICAL := $(wildcard $(SEQ)/gt/canonical/all.ply)
 all: inspect $(if $(CANONICAL),canonical)
 
 # capture: the capture stages, for a sequence of a person (a turn-around, then a
@@ -73,7 +73,11 @@ capture: parse track-body fuse
 
 # evaluate: every capture artifact against the ground truth (synthetic sequences), into
 # RUN/eval/<stage>/report.json.
-evaluate: $(RUN)/eval/parse/stage.json $(RUN)/eval/track-body/stage.json
+evaluate: $(RUN)/eval/parse/stage.json $(RUN)/eval/track-body/stage.json \
+          $(if $(wildcard $(SEQ)/gt/canonical/outer.ply),$(RUN)/eval/fuse/stage.json)
+
+$(RUN)/eval/fuse/stage.json: $(RUN)/fuse/stage.json $(firstword $(EVAL))
+	$(EVAL) fuse $(RUN) $(SEQ) --output $(RUN)/eval/fuse $(COMMON)
 
 $(RUN)/eval/parse/stage.json: $(RUN)/parse/stage.json $(firstword $(EVAL))
 	$(EVAL) parse $(RUN) $(SEQ) --output $(RUN)/eval/parse $(COMMON)

@@ -18,6 +18,12 @@ scripts/setup.sh
 cmake --build "$BUILD_DIR" -j "$(nproc)"
 BIN=$BUILD_DIR/bin
 
+# A sequence from an older generator (without gt/canonical/outer.ply, which fuse's
+# evaluation needs) is generated again.
+if [ -f "$SEQ/stage.json" ] && [ ! -f "$SEQ/gt/canonical/outer.ply" ]; then
+  echo "demo: $SEQ comes from an older generator (no gt/canonical/outer.ply): generating it again" >&2
+  rm -rf "$SEQ"
+fi
 if [ ! -f "$SEQ/stage.json" ]; then
   echo "demo: generating $SEQ" >&2
   "$BIN/simulcap-synth" --preset default --output "$SEQ" --seed 1

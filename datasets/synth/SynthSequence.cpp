@@ -144,6 +144,11 @@ SynthSpec SynthSpec::fromConfig(const Config& c) {
   s.sensor = SensorParams::fromConfig(c);
   s.checkpointEvery = c.get<int>("synth.checkpoint_every");
   if (s.checkpointEvery < 1) throw UsageError("config: synth.checkpoint_every must be >= 1");
+  s.outerThicknessM = c.get<double>("synth.outer_thickness_m");
+  s.outerVoxelM = c.get<double>("synth.outer_voxel_m");
+  if (!(s.outerThicknessM > 0) || !(s.outerVoxelM > 0)) {
+    throw UsageError("config: synth.outer_thickness_m and synth.outer_voxel_m must be > 0");
+  }
   return s;
 }
 

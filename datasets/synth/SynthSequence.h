@@ -60,6 +60,7 @@ struct SynthSpec {
   GroundTruthClothOptions cloth;
   SensorParams sensor;
   int checkpointEvery = 10;
+  double outerThicknessM = 0.004, outerVoxelM = 0.002;  ///< gt/canonical/outer.ply
 
   /// @brief Reads "synth" (and "sensor", and "cloth" for the constants the ground truth
   /// shares with the capture: mass, damping, gravity, collision, dressing). Unknown garment

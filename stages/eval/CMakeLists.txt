@@ -1,1 +1,1 @@
-simulcap_stage(eval SOURCES main.cpp DEPS simulcap_stage simulcap_io simulcap_eval simulcap_body simulcap_scene)
+simulcap_stage(eval SOURCES main.cpp DEPS simulcap_stage simulcap_io simulcap_eval simulcap_body simulcap_scene simulcap_volume simulcap_render)

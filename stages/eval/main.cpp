@@ -2,6 +2,7 @@
 // written to RUN/eval/<stage>/ (report.json: the summary; frames.csv: per frame).
 
 #include <algorithm>
+#include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -16,6 +17,11 @@
 #include "body/BodyModelIO.h"
 #include "eval/JointError.h"
 #include "eval/LabelIoU.h"
+#include "eval/PointToMesh.h"
+#include "eval/SurfaceSampling.h"
+#include "eval/Visibility.h"
+#include "io/PlyIO.h"
+#include "volume/BodyWarp.h"
 #include "eval/TrackingMetrics.h"
 #include "io/JointTrack.h"
 #include "io/PngIO.h"
@@ -209,6 +215,103 @@ StageCommand parseCommand() {
           }};
 }
 
+/// @brief The p-quantile of @p v (nearest rank).
+double quantile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(p * v.size()))];
+}
+
+StageCommand fuseCommand() {
+  CommandSpec spec;
+  spec.name = "fuse";
+  spec.summary = "accuracy and completeness of a fuse artifact's surface";
+  spec.description =
+      "Reads RUN/fuse/surface.ply and the sequence's gt/canonical/outer.ply (the closed outer "
+      "envelope of the canonical dressed body) and gt/body (the true turn-around poses). "
+      "Accuracy: the distance from 200,000 area-weighted samples of surface.ply to outer.ply "
+      "(mean, median, 90th percentile, mm). Completeness: the share of 100,000 samples of "
+      "outer.ply that lie within 1 cm of surface.ply, among those seen in at least 3 "
+      "turn-around frames at incidence under 70 degrees (visible from the main camera, the "
+      "envelope moved rigidly with the true pelvis: the turn-around holds the A-pose; an "
+      "approximation for limbs that move).";
+  spec.positional("RUN", "the run folder (RUN/fuse is evaluated)");
+  spec.positional("SEQ", "the sequence with its ground truth");
+  return {spec, [](StageContext& ctx) {
+            const fs::path run = ctx.args().positional(0), seqDir = ctx.args().positional(1);
+            const fs::path art = run / "fuse";
+            const RgbdSequence seq = RgbdSequence::open(seqDir);
+            const fs::path outerFile = seqDir / "gt/canonical/outer.ply";
+            if (!fs::is_regular_file(outerFile)) {
+              throw InputError(outerFile, "missing (a sequence from an older generator: generate it again)");
+            }
+            if (!seq.turnaround()) throw InputError(seqDir / "sequence.json", "no turn-around range");
+            const TriMesh surface = readPly(art / "surface.ply"), outer = readPly(outerFile);
+            if (surface.faces.empty()) throw InputError(art / "surface.ply", "no faces");
+            const BodyModel body = readBodyModel(seqDir / "gt/body/model.body");
+            const PoseSequence poses = readPoseSequence(seqDir / "gt/body/poses.json");
+            const OrderedJson info = readJsonFile(seqDir / "gt/body/info.json");
+            const std::vector<double> T = jsonField<std::vector<double>>(info, "world_to_main", seqDir / "gt/body/info.json");
+            if (T.size() != 16) throw InputError(seqDir / "gt/body/info.json", "\"world_to_main\" must hold 16 numbers");
+            Eigen::Matrix4d worldToMain;
+            for (int r = 0; r < 4; ++r)
+              for (int c = 0; c < 4; ++c) worldToMain(r, c) = T[4 * r + c];
+            StageOutput& out = ctx.openOutput({{"run", art}, {"sequence", seqDir}});
+            const FrameRange range = *seq.turnaround();
+
+            const SurfaceSamples fused = sampleSurface(surface, 200000, 1);
+            const std::vector<float> acc = PointToMesh(outer).distances(fused.points);
+            std::vector<double> accMm(acc.begin(), acc.end());
+            for (double& d : accMm) d *= 1e3;
+
+            const SurfaceSamples truth = sampleSurface(outer, 100000, 2);
+            const std::vector<float> near = PointToMesh(surface).distances(truth.points);
+            std::vector<int> seen(truth.points.size(), 0);
+            const SkinningModel skinning = SkinningModel::prepare(body);
+            const PinholeCamera& k = seq.camera().intrinsics;
+            Progress progress("eval fuse", range.size());
+            for (int f = range.first; f < range.end; ++f) {
+              const auto warps = relativeJointTransforms(skinning, Eigen::VectorXd(), poses.frames[range.first],
+                                                         poses.frames[f], worldToMain);
+              Eigen::Matrix4f M = Eigen::Matrix4f::Identity();
+              M.topRows<3>() = warps[0].cast<float>();  // the pelvis
+              const TriMesh moved = transformMesh(outer, M);
+              std::vector<Vec3f> points(truth.points.size());
+              for (std::size_t i = 0; i < points.size(); ++i) points[i] = M.topLeftCorner<3, 3>() * truth.points[i] + M.topRightCorner<3, 1>();
+              const std::vector<std::uint8_t> visible = visiblePoints(k, {&moved}, points, Eigen::Matrix4f::Identity());
+              for (std::size_t i = 0; i < points.size(); ++i) {
+                if (!visible[i]) continue;
+                const Vec3i& face = moved.faces[truth.faces[i]];
+                const Vec3f n = (moved.vertices[face[1]] - moved.vertices[face[0]]).cross(moved.vertices[face[2]] - moved.vertices[face[0]]).normalized();
+                if (n.dot(-points[i].normalized()) > std::cos(70.0 * M_PI / 180.0)) ++seen[i];
+              }
+              progress.tick();
+            }
+            int observable = 0, complete = 0;
+            for (std::size_t i = 0; i < seen.size(); ++i) {
+              if (seen[i] < 3) continue;
+              ++observable;
+              complete += near[i] < 0.01f;
+            }
+            OrderedJson report;
+            report["stage"] = "fuse";
+            OrderedJson a = summaryJson(accMm);
+            a["p90"] = quantile(accMm, 0.9);
+            report["accuracy_mm"] = a;
+            report["completeness"] = observable > 0 ? static_cast<double>(complete) / observable : 0.0;
+            report["observable_share"] = static_cast<double>(observable) / seen.size();
+            report["definitions"] =
+                "accuracy_mm: surface.ply samples to gt/canonical/outer.ply; completeness: outer.ply samples "
+                "within 1 cm of surface.ply among those seen at incidence under 70 degrees in at least 3 "
+                "turn-around frames (the envelope moved rigidly with the true pelvis); observable_share: that "
+                "subset's share of the samples";
+            out.writeJson("report.json", report);
+            std::printf("fuse: accuracy mean %.2f median %.2f p90 %.2f mm, completeness %.3f (%d observable samples)\n",
+                        summarize(accMm).mean, summarize(accMm).median, quantile(accMm, 0.9), report["completeness"].get<double>(),
+                        observable);
+          }};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -230,5 +333,5 @@ int main(int argc, char** argv) {
     }
   }
   return runStageCommands(static_cast<int>(args.size()), args.data(), "eval",
-                          "compare a stage's artifact with the ground truth", {trackBodyCommand(), parseCommand()});
+                          "compare a stage's artifact with the ground truth", {trackBodyCommand(), parseCommand(), fuseCommand()});
 }

@@ -7,8 +7,6 @@
 #include <cstdio>
 #include <fstream>
 
-#include <openvdb/tools/VolumeToMesh.h>
-
 #include "base/Error.h"
 #include "base/Files.h"
 #include "base/Json.h"
@@ -25,6 +23,7 @@
 #include "stage/Stage.h"
 #include "volume/BodyWarp.h"
 #include "volume/CanonicalTsdf.h"
+#include "volume/Envelope.h"
 #include "volume/VdbIO.h"
 #include "volume/VolumePreview.h"
 
@@ -62,17 +61,7 @@ double totalTurn(const std::vector<BodyPose>& poses) {
 /// @brief The zero level set of @p tsdf as a mesh, each vertex coloured by the most frequent
 /// label of the parsing grids at it.
 TriMesh surfaceOf(const openvdb::FloatGrid& tsdf, const std::array<openvdb::FloatGrid::Ptr, 3>& labels) {
-  std::vector<openvdb::Vec3s> points;
-  std::vector<openvdb::Vec3I> triangles;
-  std::vector<openvdb::Vec4I> quads;
-  openvdb::tools::volumeToMesh(tsdf, points, triangles, quads, 0.0, 0.0, true);
-  TriMesh m;
-  for (const auto& p : points) m.vertices.emplace_back(p.x(), p.y(), p.z());
-  for (const auto& t : triangles) m.faces.emplace_back(t[0], t[2], t[1]);  // OpenVDB winds the other way
-  for (const auto& q : quads) {
-    m.faces.emplace_back(q[0], q[2], q[1]);
-    m.faces.emplace_back(q[0], q[3], q[2]);
-  }
+  TriMesh m = levelSetMesh(tsdf);
   for (const Vec3f& v : m.vertices) {
     const openvdb::Coord c = openvdb::Coord::round(tsdf.transform().worldToIndex(openvdb::Vec3d(v.x(), v.y(), v.z())));
     int best = 0;

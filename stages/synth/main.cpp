@@ -14,6 +14,7 @@
 #include "io/PngIO.h"
 #include "io/RgbdSequence.h"
 #include "stage/Stage.h"
+#include "volume/Envelope.h"
 #include "synth/SynthSequence.h"
 
 using namespace simulcap;
@@ -83,7 +84,7 @@ int main(int argc, char** argv) {
       "material). Renders a Kinect-like main camera (Nguyen et al. 2012 noise) and a "
       "reference camera behind the subject, and writes camera.json, color/, depth/, "
       "timestamps.txt, sequence.json, reference/back/, gt/ (joints.json, mesh/, labels/, "
-      "clean depth, canonical/, the body and poses) and preview.png. Presets: "
+      "clean depth, canonical/ (body, upper, lower, all: their concatenation, outer: the closed envelope), the body and poses) and preview.png. Presets: "
       "configs/synth/*.jsonc. Deterministic in --seed; resumes an interrupted run.";
   spec.presetFolder = "synth";
   spec.option("motion", "FILE.bvh", "performance from this BVH clip (sets synth.motion)");
@@ -188,7 +189,10 @@ int main(int argc, char** argv) {
             out.write("gt/canonical/body.ply", [&](const fs::path& t) { writePly(t, scene.body); });
             out.write("gt/canonical/upper.ply", [&](const fs::path& t) { writePly(t, scene.upper); });
             out.write("gt/canonical/lower.ply", [&](const fs::path& t) { writePly(t, scene.lower); });
-            out.write("gt/canonical/dressed.ply", [&](const fs::path& t) { writePly(t, dressed); });
+            out.write("gt/canonical/all.ply", [&](const fs::path& t) { writePly(t, dressed); });
+            const TriMesh outer = dressedEnvelope(scene.body, {&scene.upper, &scene.lower},
+                                                  synthSpec.outerThicknessM, synthSpec.outerVoxelM);
+            out.write("gt/canonical/outer.ply", [&](const fs::path& t) { writePly(t, outer); });
           }
           writer.writeFrame(i, im.mainSensor.color, im.mainSensor.depth);
         }

@@ -49,7 +49,7 @@ TEST_F(SynthTiny, PassesTheReaderValidationWithRangesReferenceAndGroundTruth) {
   EXPECT_TRUE(seq.groundTruth().labels);
   EXPECT_EQ(static_cast<int>(seq.gtJoints().size()), seq.frameCount());
   for (const char* f : {"gt/joints.json", "gt/canonical/body.ply", "gt/canonical/upper.ply",
-                        "gt/canonical/lower.ply", "gt/canonical/dressed.ply", "gt/body/model.body",
+                        "gt/canonical/lower.ply", "gt/canonical/all.ply", "gt/canonical/outer.ply", "gt/body/model.body",
                         "gt/body/poses.json", "gt/body/info.json", "preview.png", "stage.json"}) {
     EXPECT_TRUE(fs::is_regular_file(dir() / f)) << f;
   }
