@@ -217,4 +217,16 @@ PersonMask personMask(const cv::Mat& depthM, const PinholeCamera& camera, const 
   return out;
 }
 
+void dropNearFloor(cv::Mat& depthM, const PinholeCamera& camera, const FloorPlane& floor, double clearanceM) {
+  if (depthM.type() != CV_32FC1) throw std::invalid_argument("dropNearFloor: depth must be CV_32FC1");
+  for (int v = 0; v < depthM.rows; ++v) {
+    for (int u = 0; u < depthM.cols; ++u) {
+      float& d = depthM.at<float>(v, u);
+      if (!(d > 0.0f)) continue;
+      const Eigen::Vector3d p((u - camera.cx) / camera.fx * d, (v - camera.cy) / camera.fy * d, d);
+      if (floor.height(p) < clearanceM) d = 0.0f;
+    }
+  }
+}
+
 }  // namespace simulcap

@@ -61,6 +61,10 @@ struct PersonMask {
 PersonMask personMask(const cv::Mat& depthM, const PinholeCamera& camera, const FloorPlane& floor,
                       const PersonMaskParams& params);
 
+/// @brief Sets to 0 the pixels of @p depthM (CV_32FC1 metres) whose point lies less than
+/// @p clearanceM above @p floor (e.g. fusion keeping the floor's noise near the feet out).
+void dropNearFloor(cv::Mat& depthM, const PinholeCamera& camera, const FloorPlane& floor, double clearanceM);
+
 /// @brief The centroid of the person's depth points (main camera): @p mask's pixels with
 /// depth in @p depthM; the subject point of worldFrameFromFloor until a body is fitted.
 /// std::runtime_error when the mask holds no pixel with depth.

@@ -160,6 +160,7 @@ int main(int argc, char** argv) {
     const CanonicalTsdfParams params = tsdfParams(config);
     const PersonMaskParams maskParams = PersonMaskParams::fromConfig(config);
     const int checkpointEvery = config.get<int>("fuse.checkpoint_every");
+    const double floorClearance = config.get<double>("fuse.floor_clearance_m");
     if (checkpointEvery < 0) throw UsageError("config: fuse.checkpoint_every must be >= 0");
 
     // The canonical body: posed at the first turn-around frame, in main-camera coordinates.
@@ -200,6 +201,7 @@ int main(int argc, char** argv) {
           throw InputError(seq.main().depthPath(f), e.what());
         }
         depth.setTo(0.0f, mask == 0);
+        dropNearFloor(depth, camera, world.floor, floorClearance);
         const auto a1 = std::chrono::steady_clock::now();
         const auto warps =
             relativeJointTransforms(skinning, Eigen::VectorXd(), turn.front(), turn[f - range.first], world.worldToMain);

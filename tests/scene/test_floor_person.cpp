@@ -90,5 +90,24 @@ TEST(PersonMask, IsThePersonAndItsHiddenPartNotTheFloorWallPostOrSpeck) {
   EXPECT_THROW(personMask(scene.depth, scene.camera, scene.trueFloor(), huge), std::runtime_error);
 }
 
+TEST(DropNearFloor, ClearsPointsBelowTheClearanceOnly) {
+  const PinholeCamera camera{640, 480, 525, 525, 319.5, 239.5};
+  FloorPlane floor;  // y down: the floor 1 m below the camera, normal up (-y)
+  floor.normal = Eigen::Vector3d(0, -1, 0);
+  floor.offset = 1.0;
+  cv::Mat depth(480, 640, CV_32FC1, cv::Scalar(0));
+  auto put = [&](int v, double height) {  // the depth at row v whose point lies @p height above the floor
+    const double d = (1.0 - height) * camera.fy / (v - camera.cy);
+    depth.at<float>(v, 320) = static_cast<float>(d);
+  };
+  put(400, 0.02);
+  put(420, 0.05);
+  depth.at<float>(100, 100) = 2.0f;  // far above the floor
+  dropNearFloor(depth, camera, floor, 0.03);
+  EXPECT_EQ(depth.at<float>(400, 320), 0.0f);
+  EXPECT_GT(depth.at<float>(420, 320), 0.0f);
+  EXPECT_EQ(depth.at<float>(100, 100), 2.0f);
+}
+
 }  // namespace
 }  // namespace simulcap
