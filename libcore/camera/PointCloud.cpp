@@ -120,6 +120,17 @@ PointCloud depthToPointCloud(const cv::Mat& depth_m, const PinholeCamera& camera
   return cloud;
 }
 
+cv::Mat normalMap(const cv::Mat& depth_m, const PinholeCamera& camera, const DepthParams& params) {
+  PointCloud cloud;
+  depthToPointCloud(depth_m, camera, params, cloud);
+  cv::Mat img(depth_m.size(), CV_32FC3, cv::Scalar::all(0));
+  auto* px = img.ptr<cv::Vec3f>(0);
+  for (std::size_t k = 0; k < cloud.size(); ++k) {
+    px[cloud.pixels[k]] = cv::Vec3f(cloud.normals[k].x(), cloud.normals[k].y(), cloud.normals[k].z());
+  }
+  return img;
+}
+
 cv::Mat normalPreview(const cv::Mat& depth_m, const PinholeCamera& camera,
                       const DepthParams& params) {
   PointCloud cloud;

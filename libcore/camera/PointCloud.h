@@ -50,6 +50,9 @@ void depthToPointCloud(const cv::Mat& depth_m, const PinholeCamera& camera,
 PointCloud depthToPointCloud(const cv::Mat& depth_m, const PinholeCamera& camera,
                              const DepthParams& params);
 
+/// @brief The camera-frame normals of @p depth_m as an image: CV_32FC3 (x, y, z), zero where
+/// a pixel has no valid normal (the file comment's rule).
+cv::Mat normalMap(const cv::Mat& depth_m, const PinholeCamera& camera, const DepthParams& params);
 /// @brief Normal map preview of a depth image: CV_8UC3 (BGR order, as cv::imwrite expects)
 /// with RGB = 255 * (n + 1) / 2 of the camera-frame normal, black where no normal.
 cv::Mat normalPreview(const cv::Mat& depth_m, const PinholeCamera& camera,

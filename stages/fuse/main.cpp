@@ -14,6 +14,8 @@
 #include "body/BodyMesh.h"
 #include "body/BodyModelIO.h"
 #include "image/Colorize.h"
+#include "camera/DepthFilter.h"
+#include "camera/PointCloud.h"
 #include "io/PlyIO.h"
 #include "io/PngIO.h"
 #include "io/RgbdSequence.h"
@@ -120,7 +122,7 @@ int main(int argc, char** argv) {
       "(the zero level set, canonical main-camera coordinates, coloured by label), "
       "report.json (per-frame timing), surface.png and slices.png. Checkpointed every "
       "fuse.checkpoint_every frames: a killed run resumes to the same files.";
-  spec.configSections = {"person", "fuse"};
+  spec.configSections = {"depth", "person", "fuse"};
   spec.positional("SEQ", "the RGBD sequence folder");
   spec.option("parse", "DIR", "the parse artifact (labels/%06d.png)");
   spec.option("floor", "FILE.json", "floor.json of the run (e.g. RUN/parse/floor.json)");
@@ -161,6 +163,8 @@ int main(int argc, char** argv) {
     const PersonMaskParams maskParams = PersonMaskParams::fromConfig(config);
     const int checkpointEvery = config.get<int>("fuse.checkpoint_every");
     const double floorClearance = config.get<double>("fuse.floor_clearance_m");
+    const bool useNormals = config.get<bool>("fuse.view_weight");
+    const DepthParams depthParams = DepthParams::fromConfig(config);
     if (checkpointEvery < 0) throw UsageError("config: fuse.checkpoint_every must be >= 0");
 
     // The canonical body: posed at the first turn-around frame, in main-camera coordinates.
@@ -205,7 +209,10 @@ int main(int argc, char** argv) {
         const auto a1 = std::chrono::steady_clock::now();
         const auto warps =
             relativeJointTransforms(skinning, Eigen::VectorXd(), turn.front(), turn[f - range.first], world.worldToMain);
-        const TsdfFrameStats s = tsdf.integrate(warps, depth, camera, cv::Mat(), labels, color);
+        // The view-angle factor's normals from the bilateral-filtered depth (the sensor's
+        // 1 cm noise at 2.5 m over 5 mm pixels leaves raw normals meaningless).
+        const cv::Mat normals = useNormals ? normalMap(bilateralFilterDepth(depth, depthParams), camera, depthParams) : cv::Mat();
+        const TsdfFrameStats s = tsdf.integrate(warps, depth, camera, normals, labels, color);
         const auto a2 = std::chrono::steady_clock::now();
         OrderedJson row;
         row["frame"] = f;
