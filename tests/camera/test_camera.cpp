@@ -199,5 +199,18 @@ TEST(BilateralFilter, InPlaceAndThreadCountGiveTheSameResult) {
   EXPECT_EQ(cv::countNonZero(one != in_place), 0);
 }
 
+TEST(NormalMap, APlaneFacingTheCameraHasItsNormalEverywhereAndZeroOffIt) {
+  const PinholeCamera cam{64, 48, 50.0, 50.0, 31.5, 23.5};
+  cv::Mat depth(48, 64, CV_32FC1, cv::Scalar(2.0f));
+  depth(cv::Rect(0, 0, 10, 48)).setTo(0.0f);  // no measurement on the left
+  const cv::Mat n = normalMap(depth, cam, DepthParams{});
+  ASSERT_EQ(n.type(), CV_32FC3);
+  const cv::Vec3f c = n.at<cv::Vec3f>(20, 30);
+  EXPECT_NEAR(c[0], 0.0f, 1e-6f);
+  EXPECT_NEAR(c[1], 0.0f, 1e-6f);
+  EXPECT_NEAR(c[2], -1.0f, 1e-6f);  // towards the camera
+  EXPECT_EQ(n.at<cv::Vec3f>(20, 5), cv::Vec3f(0, 0, 0));
+}
+
 }  // namespace
 }  // namespace simulcap
