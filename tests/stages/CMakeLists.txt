@@ -46,5 +46,5 @@ simulcap_test(test_parse_cli SOURCES test_parse_cli.cpp FIXTURE synth-tiny
 add_dependencies(test_parse_cli simulcap-parse simulcap-eval simulcap-oracle simulcap-synth simulcap-testscene)
 
 simulcap_test(test_fuse_cli SOURCES test_fuse_cli.cpp FIXTURE synth-tiny
-              DEPS simulcap_io nlohmann_json::nlohmann_json)
-add_dependencies(test_fuse_cli simulcap-fuse simulcap-oracle simulcap-synth)
+              DEPS simulcap_io nlohmann_json::nlohmann_json opencv_imgcodecs)
+add_dependencies(test_fuse_cli simulcap-fuse simulcap-oracle simulcap-synth simulcap-body)

@@ -3,7 +3,10 @@
 // camera where the person stands, identical files after a kill, and bad input.
 #include <gtest/gtest.h>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "TinySequenceCliTest.h"
+#include "base/Files.h"
 #include "base/Json.h"
 #include "io/PlyIO.h"
 #include "io/RgbdSequence.h"
@@ -56,6 +59,18 @@ TEST_F(FuseCli, BadInputExitsTwoNamingTheFileAndWritesNothing) {
   a = args("o");
   a[8] = (tmp_ / "run/parse/floor.json").string();  // --body: not a body file
   EXPECT_BAD_INPUT(run("fuse", a), "floor.json", "");
+  // Poses for another body: the default body with the oracle's poses of the true body.
+  ASSERT_EQ(run("body", {"make-default", "--output", (tmp_ / "default").string(), "--quiet"}).code, 0);
+  a = args("o");
+  a[8] = (tmp_ / "default/default.body").string();
+  EXPECT_BAD_INPUT(run("fuse", a), "poses.json", "");
+  // Labels of another size.
+  fs::copy(tmp_ / "run/parse", tmp_ / "small", fs::copy_options::recursive);
+  const fs::path label = tmp_ / "small/labels" / frameFileName(RgbdSequence::open(seq_).turnaround()->first + 2, ".png");
+  cv::imwrite(label.string(), cv::Mat(10, 10, CV_8UC1, cv::Scalar(1)));
+  a = args("o");
+  a[2] = (tmp_ / "small").string();
+  EXPECT_BAD_INPUT(run("fuse", a), label.filename().string(), "size");
   EXPECT_FALSE(fs::exists(tmp_ / "o"));
 }
 
