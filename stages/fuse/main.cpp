@@ -125,7 +125,7 @@ int main(int argc, char** argv) {
   spec.configSections = {"depth", "person", "fuse"};
   spec.positional("SEQ", "the RGBD sequence folder");
   spec.option("parse", "DIR", "the parse artifact (labels/%06d.png)");
-  spec.option("floor", "FILE.json", "floor.json of the run (e.g. RUN/parse/floor.json)");
+  spec.option("floor", "FILE.json", "the world frame of the poses: the floor.json beside them (e.g. RUN/track-body/floor.json)");
   spec.option("poses", "FILE.json", "body poses covering the turn-around (world frame)");
   spec.option("body", "FILE.body", "the body the poses move");
 
