@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -81,6 +82,27 @@ FileSink FileSink::folder(const fs::path& dir) {
   };
   sink.has = [dir](const std::string& rel) { return fs::exists(dir / rel); };
   return sink;
+}
+
+void writeFloatFile(const fs::path& path, const std::vector<float>& values) {
+  writeFileAtomic(path, [&](const fs::path& tmp) {
+    std::ofstream os(tmp, std::ios::binary);
+    const std::uint64_t n = values.size();
+    os.write(reinterpret_cast<const char*>(&n), sizeof n);
+    os.write(reinterpret_cast<const char*>(values.data()), static_cast<std::streamsize>(sizeof(float) * values.size()));
+    if (!os) throw std::runtime_error(tmp.string() + ": cannot write");
+  });
+}
+
+std::vector<float> readFloatFile(const fs::path& path) {
+  std::ifstream is(path, std::ios::binary);
+  std::uint64_t n = 0;
+  is.read(reinterpret_cast<char*>(&n), sizeof n);
+  if (!is || n > (1ull << 32)) throw InputError(path, "corrupt float file");
+  std::vector<float> v(n);
+  is.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(sizeof(float) * n));
+  if (!is) throw InputError(path, "truncated float file");
+  return v;
 }
 
 }  // namespace simulcap

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace simulcap {
 
@@ -29,6 +30,13 @@ void writeTextAtomic(const fs::path& path, const std::string& text);
 
 /// @brief Reads a whole file; throws InputError naming it when missing or unreadable.
 std::string readTextFile(const fs::path& path);
+
+/// @brief Atomically writes @p values as a binary float file: the count (uint64), then the
+/// floats (little-endian, as in memory). For per-frame state checkpoints.
+void writeFloatFile(const fs::path& path, const std::vector<float>& values);
+
+/// @brief Reads a writeFloatFile file; throws InputError naming it when corrupt or truncated.
+std::vector<float> readFloatFile(const fs::path& path);
 
 /// @brief Throws InputError unless @p path is an existing regular file.
 void requireFile(const fs::path& path, const std::string& what);

@@ -52,4 +52,12 @@ JointPositions posedJoints(const JointPositions& restJoints, const BodyPose& pos
   return out;
 }
 
+double facingTurn(const BodyPose& a, const BodyPose& b) {
+  const Eigen::Vector3d fa = axisAngleToMatrix(a.rotations[0]) * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d fb = axisAngleToMatrix(b.rotations[0]) * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector2d pa(fa.x(), fa.z()), pb(fb.x(), fb.z());
+  if (pa.norm() < 1e-9 || pb.norm() < 1e-9) return 0.0;
+  return std::abs(std::atan2(pa.x() * pb.y() - pa.y() * pb.x(), pa.dot(pb)));
+}
+
 }  // namespace simulcap

@@ -30,4 +30,9 @@ JointTransforms forwardKinematics(const JointPositions& restJoints, const BodyPo
 /// @brief Posed joint positions (the translation parts of G_k).
 JointPositions posedJoints(const JointPositions& restJoints, const BodyPose& pose);
 
+/// @brief The angle (radians, [0, pi]) between the facing directions of two poses' roots
+/// projected on the floor (world y up; the body faces its local +z); 0 for a root facing
+/// straight up or down.
+double facingTurn(const BodyPose& a, const BodyPose& b);
+
 }  // namespace simulcap

@@ -48,14 +48,14 @@ cv::Mat firmPrior(const cv::Mat& partImage, const cv::Mat& personMask, int erode
   const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * erodePx + 1, 2 * erodePx + 1));
   cv::Mat inside;
   cv::erode(personMask, inside, kernel);
+  cv::Mat lut(1, 256, CV_8UC1, cv::Scalar(0)), firm;  // part image value (1 + part) -> firm label
+  for (int p = 0; p < static_cast<int>(BodyPart::kCount); ++p) {
+    const std::uint8_t l = firmLabelOfPart(static_cast<BodyPart>(p));
+    lut.at<std::uint8_t>(0, p + 1) = l == kLabelUndecided ? 0 : l;
+  }
+  cv::LUT(partImage, lut, firm);
   for (std::uint8_t label : {kLabelUpper, kLabelLower, kLabelSkin}) {
-    cv::Mat region(partImage.size(), CV_8UC1, cv::Scalar(0));
-    for (int v = 0; v < partImage.rows; ++v) {
-      for (int u = 0; u < partImage.cols; ++u) {
-        const int p = partImage.at<std::uint8_t>(v, u);
-        if (p > 0 && firmLabelOfPart(static_cast<BodyPart>(p - 1)) == label) region.at<std::uint8_t>(v, u) = 255;
-      }
-    }
+    cv::Mat region = firm == label;
     if (erodePx > 0) cv::erode(region, region, kernel);
     prior.setTo(label, region & inside);
   }

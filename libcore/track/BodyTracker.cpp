@@ -215,14 +215,12 @@ double BodyTracker::energyOnPairs(const SkinningResults& skinned, const Eigen::V
 
 namespace {
 
-/// @brief Stature (highest minus lowest rest vertex) of @p model at @p shape.
-double statureAt(const SkinningModel& model, const Eigen::VectorXd& shape) {
+/// @brief Stature (highest minus lowest rest vertex) of @p model at @p shape (shapeBody's
+/// rest vertices, in @p ws).
+double statureAt(const SkinningModel& model, const Eigen::VectorXd& shape, SkinningWorkspace& ws) {
+  shapeBody(model, shape, ws);
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (int i = 0; i < model.vertexCount; ++i) {
-    double y = model.templateVertices[3 * i + 1];
-    for (int c = 0; c < model.shapeCount; ++c) y += model.shapeDirs[(3 * i + 1) * model.shapeCount + c] * shape[c];
-    lo = std::min(lo, y), hi = std::max(hi, y);
-  }
+  for (int i = 0; i < model.vertexCount; ++i) lo = std::min(lo, ws.restVertices[3 * i + 1]), hi = std::max(hi, ws.restVertices[3 * i + 1]);
   return hi - lo;
 }
 
@@ -245,13 +243,14 @@ double observedTop(const DepthObservation& obs) {
 void BodyTracker::initialiseStature(const DepthObservation& obs) {
   const int S = skin_.shapeCount;
   if (shape_.size() != S) shape_ = Eigen::VectorXd::Zero(S);
-  const double top = observedTop(obs), base = statureAt(skin_, shape_);
+  SkinningWorkspace ws(skin_);
+  const double top = observedTop(obs), base = statureAt(skin_, shape_, ws);
   if (!(top > 0.5 * base && top < 1.5 * base)) return;  // not a person standing on the floor
   Eigen::VectorXd s(S);  // d stature / d beta_c, central differences (stature is piecewise linear)
   for (int c = 0; c < S; ++c) {
     Eigen::VectorXd up = shape_, down = shape_;
     up[c] += 0.5, down[c] -= 0.5;
-    s[c] = statureAt(skin_, up) - statureAt(skin_, down);
+    s[c] = statureAt(skin_, up, ws) - statureAt(skin_, down, ws);
   }
   if (!(s.squaredNorm() > 1e-12)) return;
   shape_ += (top - base) / s.squaredNorm() * s;  // the smallest change giving the stature

@@ -105,14 +105,6 @@ BodyPose BodyTrackingLoop::turnedAboutVertical(const BodyPose& pose, double yawR
 
 double BodyTrackingLoop::searchScore(const BodyTrackEnergies& e) { return 1.0 - e.explainedShare; }
 
-double BodyTrackingLoop::turnBetween(const BodyPose& a, const BodyPose& b) {
-  const Eigen::Vector3d fa = axisAngleToMatrix(a.rotations[0]) * Eigen::Vector3d::UnitZ();
-  const Eigen::Vector3d fb = axisAngleToMatrix(b.rotations[0]) * Eigen::Vector3d::UnitZ();
-  const Eigen::Vector2d pa(fa.x(), fa.z()), pb(fb.x(), fb.z());
-  if (pa.norm() < 1e-9 || pb.norm() < 1e-9) return 0.0;  // facing straight up or down
-  return std::abs(std::atan2(pa.x() * pb.y() - pa.y() * pb.x(), pa.dot(pb)));
-}
-
 bool BodyTrackingLoop::looksFailed(const BodyTrackEnergies& e) const {
   if (e.explainedShare < params_.explainedShare) return true;
   if (e.visibleVertices > 0 && e.behindPairs > params_.behindShare * e.visibleVertices) return true;
@@ -127,7 +119,7 @@ BodyTrackResult BodyTrackingLoop::recover(const DepthObservation& obs, const Bod
                                           FrameTrackRecord& rec) {
   const double maxTurn =
       std::min(params_.maxTurnDeg, params_.maxTurnDegPerFrame * framesSinceGood_) * M_PI / 180.0;
-  auto plausible = [&](const BodyTrackResult& c) { return turnBetween(c.pose, lastGood_) <= maxTurn; };
+  auto plausible = [&](const BodyTrackResult& c) { return facingTurn(c.pose, lastGood_) <= maxTurn; };
   BodyTrackResult again = tracker_.fit(obs, lastGood_, params_.recoveryRounds);
   rec.iterations += again.iterations;
   bool passed = plausible(again) && !looksFailed(again.energies);

@@ -138,9 +138,6 @@ class BodyTrackingLoop {
   /// it leaves unexplained. (Adding the share of visible vertices in front of the depth
   /// made a 58 mm wrong fit of a quarter turn beat the right one on a noisy render.)
   static double searchScore(const BodyTrackEnergies& e);
-  /// @brief The angle (radians, [0, pi]) between the facing directions of two poses'
-  /// roots projected on the floor (world y up; the body faces its local +z).
-  static double turnBetween(const BodyPose& a, const BodyPose& b);
   /// @brief The failure check of the file comment against the loop's recent history.
   bool looksFailed(const BodyTrackEnergies& e) const;
 

@@ -267,11 +267,11 @@ StageCommand fuseCommand() {
             const SurfaceSamples truth = sampleSurface(outer, 100000, 2);
             const std::vector<float> near = PointToMesh(surface).distances(truth.points);
             std::vector<int> seen(truth.points.size(), 0);
-            const SkinningModel skinning = SkinningModel::prepare(body);
+            const JointPositions rest = bodyRestJoints(body);
             const PinholeCamera& k = seq.camera().intrinsics;
             Progress progress("eval fuse", range.size());
             for (int f = range.first; f < range.end; ++f) {
-              const auto warps = relativeJointTransforms(skinning, Eigen::VectorXd(), poses.frames[range.first],
+              const auto warps = relativeJointTransforms(rest, poses.frames[range.first],
                                                          poses.frames[f], worldToMain);
               Eigen::Matrix4f M = Eigen::Matrix4f::Identity();
               M.topRows<3>() = warps[0].cast<float>();  // the pelvis

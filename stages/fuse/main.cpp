@@ -5,7 +5,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <fstream>
 
 #include "base/Error.h"
 #include "base/Files.h"
@@ -52,11 +51,7 @@ CanonicalTsdfParams tsdfParams(const Config& c) {
 /// @brief The total turn (radians) of the root about the vertical over @p poses.
 double totalTurn(const std::vector<BodyPose>& poses) {
   double turn = 0;
-  for (std::size_t i = 1; i < poses.size(); ++i) {
-    const Eigen::Vector3d a = axisAngleToMatrix(poses[i - 1].rotations[0]) * Eigen::Vector3d::UnitZ();
-    const Eigen::Vector3d b = axisAngleToMatrix(poses[i].rotations[0]) * Eigen::Vector3d::UnitZ();
-    turn += std::abs(std::atan2(a.z() * b.x() - a.x() * b.z(), a.x() * b.x() + a.z() * b.z()));
-  }
+  for (std::size_t i = 1; i < poses.size(); ++i) turn += facingTurn(poses[i - 1], poses[i]);
   return turn;
 }
 
@@ -76,31 +71,6 @@ TriMesh surfaceOf(const openvdb::FloatGrid& tsdf, const std::array<openvdb::Floa
     m.colors.push_back(Rgb8{bgr[2], bgr[1], bgr[0]});
   }
   return m;
-}
-
-void writeState(const fs::path& path, int nextFrame, const std::vector<float>& state) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    const std::int64_t header[2] = {nextFrame, static_cast<std::int64_t>(state.size())};
-    out.write(reinterpret_cast<const char*>(header), sizeof header);
-    out.write(reinterpret_cast<const char*>(state.data()), static_cast<std::streamsize>(state.size() * sizeof(float)));
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
-  }
-  fs::rename(tmp, path);
-}
-
-bool readState(const fs::path& path, std::size_t expected, int& nextFrame, std::vector<float>& state) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return false;
-  std::int64_t header[2] = {0, 0};
-  in.read(reinterpret_cast<char*>(header), sizeof header);
-  if (!in || header[1] != static_cast<std::int64_t>(expected)) throw InputError(path, "a checkpoint of another band");
-  state.resize(expected);
-  in.read(reinterpret_cast<char*>(state.data()), static_cast<std::streamsize>(expected * sizeof(float)));
-  if (!in) throw InputError(path, "truncated");
-  nextFrame = static_cast<int>(header[0]);
-  return true;
 }
 
 }  // namespace
@@ -143,7 +113,8 @@ int main(int argc, char** argv) {
     const WorldFrame world = readWorldFrame(a.value("floor"));
     const BodyModel model = readBodyModel(bodyFile);
     const PoseSequence poses = readPoseSequence(posesFile);
-    requirePosesMatchBody(poses, bodyRestJoints(model), posesFile, bodyFile);
+    const JointPositions rest = bodyRestJoints(model);
+    requirePosesMatchBody(poses, rest, posesFile, bodyFile);
     if (poses.firstFrame > range.first || poses.firstFrame + static_cast<int>(poses.frames.size()) < range.end) {
       throw InputError(posesFile, "does not cover the turn-around, frames " + std::to_string(range.first) + "-" +
                                       std::to_string(range.end - 1));
@@ -168,7 +139,6 @@ int main(int argc, char** argv) {
     if (checkpointEvery < 0) throw UsageError("config: fuse.checkpoint_every must be >= 0");
 
     // The canonical body: posed at the first turn-around frame, in main-camera coordinates.
-    const SkinningModel skinning = SkinningModel::prepare(model);
     const TriMesh canonicalBody =
         transformMesh(posedBodyMesh(model, turn.front(), Eigen::VectorXd()), world.worldToMain.cast<float>());
     const auto t0 = std::chrono::steady_clock::now();
@@ -177,17 +147,27 @@ int main(int argc, char** argv) {
 
     StageOutput& out = ctx.openOutput({{"sequence", seqDir}, {"parse", parseDir}, {"floor", a.value("floor")},
                                        {"poses", posesFile}, {"body", bodyFile}});
-    const fs::path checkpoint = out.checkpointDir() / "fuse.bin";
+    // Checkpoint: fuse.json (the next frame, the rows so far) names the volume's state file
+    // fuse_<next>.bin, written before it: the JSON is the commit point.
+    const fs::path checkpoint = out.checkpointDir() / "fuse.json";
+    auto stateFile = [&](int next) { return out.checkpointDir() / ("fuse_" + std::to_string(next) + ".bin"); };
     int start = range.first;
-    std::vector<float> state;
-    if (readState(checkpoint, 9 * static_cast<std::size_t>(tsdf.voxelCount()), start, state)) {
-      if (start <= range.first || start > range.end) throw InputError(checkpoint, "does not match the turn-around");
+    OrderedJson frames = OrderedJson::array();
+    if (fs::is_regular_file(checkpoint)) {
+      const OrderedJson done = readJsonFile(checkpoint);
+      start = jsonField<int>(done, "next_frame", checkpoint);
+      if (start <= range.first || start > range.end || !done.contains("frames") ||
+          static_cast<int>(done["frames"].size()) != start - range.first) {
+        throw InputError(checkpoint, "does not match the turn-around");
+      }
+      const std::vector<float> state = readFloatFile(stateFile(start));
+      if (state.size() != 9 * static_cast<std::size_t>(tsdf.voxelCount())) {
+        throw InputError(stateFile(start), "a checkpoint of another band");
+      }
       tsdf.restore(state);
+      frames = done["frames"];
       logInfo("fuse: resuming at frame " + std::to_string(start));
     }
-    OrderedJson frames = OrderedJson::array();
-    const fs::path framesLog = out.checkpointDir() / "frames.json";
-    if (start > range.first && fs::is_regular_file(framesLog)) frames = readJsonFile(framesLog);
     {
       auto step = ctx.step("integrate");
       Progress progress("fuse", range.size());
@@ -208,7 +188,7 @@ int main(int argc, char** argv) {
         dropNearFloor(depth, camera, world.floor, floorClearance);
         const auto a1 = std::chrono::steady_clock::now();
         const auto warps =
-            relativeJointTransforms(skinning, Eigen::VectorXd(), turn.front(), turn[f - range.first], world.worldToMain);
+            relativeJointTransforms(rest, turn.front(), turn[f - range.first], world.worldToMain);
         // The view-angle factor's normals from the bilateral-filtered depth (the sensor's
         // 1 cm noise at 2.5 m over 5 mm pixels leaves raw normals meaningless).
         const cv::Mat normals = useNormals ? normalMap(bilateralFilterDepth(depth, depthParams), camera, depthParams) : cv::Mat();
@@ -222,8 +202,10 @@ int main(int argc, char** argv) {
         row["labelled_voxels"] = s.labelled;
         frames.push_back(row);
         if (checkpointEvery > 0 && (f - range.first + 1) % checkpointEvery == 0 && f + 1 < range.end) {
-          writeJsonAtomic(framesLog, frames);
-          writeState(checkpoint, f + 1, tsdf.state());
+          writeFloatFile(stateFile(f + 1), tsdf.state());
+          writeJsonAtomic(checkpoint, OrderedJson{{"next_frame", f + 1}, {"frames", frames}});
+          std::error_code ignored;  // the state this one replaces
+          if (f + 1 - checkpointEvery > range.first) fs::remove(stateFile(f + 1 - checkpointEvery), ignored);
         }
         progress.tick();
       }

@@ -48,28 +48,6 @@ cv::Mat cleanDepthMm(const cv::Mat& depthM, double scale) {
   return out;
 }
 
-/// A cloth checkpoint (count, then the floats), written atomically.
-void writeFloats(const fs::path& file, const std::vector<float>& v) {
-  writeFileAtomic(file, [&](const fs::path& tmp) {
-    std::ofstream os(tmp, std::ios::binary);
-    const std::uint64_t n = v.size();
-    os.write(reinterpret_cast<const char*>(&n), sizeof n);
-    os.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(4 * v.size()));
-    if (!os) throw std::runtime_error(tmp.string() + ": cannot write");
-  });
-}
-
-std::vector<float> readFloats(const fs::path& file) {
-  std::ifstream is(file, std::ios::binary);
-  std::uint64_t n = 0;
-  is.read(reinterpret_cast<char*>(&n), sizeof n);
-  if (!is || n > (1ull << 32)) throw InputError(file, "corrupt cloth checkpoint");
-  std::vector<float> v(n);
-  is.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(4 * n));
-  if (!is) throw InputError(file, "truncated cloth checkpoint");
-  return v;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -151,7 +129,7 @@ int main(int argc, char** argv) {
       auto step = ctx.step("simulate and render");
       if (resumeFrom >= 0) {
         gen.restoreState(resumeFrom,
-                         readFloats(checkpoints / ("cloth_" + std::to_string(resumeFrom) + ".bin")));
+                         readFloatFile(checkpoints / ("cloth_" + std::to_string(resumeFrom) + ".bin")));
         logInfo("synth: resuming after frame " + std::to_string(resumeFrom));
       } else {
         auto s = ctx.step("dress and settle");
@@ -197,7 +175,7 @@ int main(int argc, char** argv) {
           writer.writeFrame(i, im.mainSensor.color, im.mainSensor.depth);
         }
         if (i % synthSpec.checkpointEvery == 0 && i + 1 < n) {
-          writeFloats(checkpoints / ("cloth_" + std::to_string(i) + ".bin"), gen.saveState());
+          writeFloatFile(checkpoints / ("cloth_" + std::to_string(i) + ".bin"), gen.saveState());
         }
         progress.tick();
       }

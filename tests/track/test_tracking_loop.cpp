@@ -146,17 +146,17 @@ TEST(TrackingLoop, ConstantVelocityPredictionRepeatsTheLastStep) {
   EXPECT_LT((p.translation - Eigen::Vector3d(0.04, 0.9, -0.02)).norm(), 1e-15);
 }
 
-TEST(TrackingLoop, TurnBetweenIsTheFacingAngleOnTheFloor) {
+TEST(FacingTurn, IsTheFacingAngleOnTheFloor) {
   BodyPose a = aPose(30.0), b = a;
   a.rotations[0] = Eigen::Vector3d(0, 0.7, 0);
-  EXPECT_NEAR(BodyTrackingLoop::turnBetween(a, b), 0.7, 1e-12);
+  EXPECT_NEAR(facingTurn(a, b), 0.7, 1e-12);
   a.rotations[0] = Eigen::Vector3d(0, 3.0, 0);
   b.rotations[0] = Eigen::Vector3d(0, -3.0, 0);
-  EXPECT_NEAR(BodyTrackingLoop::turnBetween(a, b), 2 * M_PI - 6.0, 1e-12);  // across pi
+  EXPECT_NEAR(facingTurn(a, b), 2 * M_PI - 6.0, 1e-12);  // across pi
   b = BodyTrackingLoop::turnedAboutVertical(a, 0.4);
   b.rotations[0] = matrixToAxisAngle(axisAngleToMatrix(b.rotations[0]) *
                                      axisAngleToMatrix(Eigen::Vector3d(0.3, 0, 0)));  // a bow
-  EXPECT_NEAR(BodyTrackingLoop::turnBetween(a, b), 0.4, 1e-12);
+  EXPECT_NEAR(facingTurn(a, b), 0.4, 1e-12);
 }
 
 TEST(TrackingCheckpoint, KeepsTheShapeAndRefusesABadOne) {
