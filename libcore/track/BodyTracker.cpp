@@ -41,6 +41,7 @@ BodyTracker::BodyTracker(const BodyModel& model, const Eigen::VectorXd& shape,
       shape_(shape),
       skin_(SkinningModel::prepare(model)),
       ws_(skin_),
+      chainGroups_(ChainGroups::of(skin_)),
       raster_(camera, culled()) {
   cameraMesh_.faces = model.faces;
   cameraMesh_.vertices.resize(model.templateVertices.size());
@@ -124,26 +125,30 @@ BodyTrackEnergies BodyTracker::energiesOfPairs(const DepthObservation& obs) cons
 }
 
 BodyTrackEnergies BodyTracker::evaluate(const DepthObservation& obs, const BodyPose& pose) {
-  linearise(obs, pose);
+  linearise(obs, pose, kSkinVertices);  // the energies need no levers
   return energiesOfPairs(obs);
 }
 
 BodyPose BodyTracker::iterate(const DepthObservation& obs, BodyPose pose,
                               const std::vector<int>& frozen) {
   PoseNormalEquations ne;
+  std::vector<PointRow> rows;
   for (int it = 0; it < params_.icpIterations; ++it) {
     linearise(obs, pose);
     ne.setZero();
+    rows.clear();
     for (const DataPair& p : data_) {
       const double e = dataResidual(p);
       double w = 1.0;
       huber(e, params_.robustScaleM, &w);
-      ne.addPointRow(skin_, ws_, p.vertex, p.normal, e, params_.lambdaData * w);
+      rows.push_back({p.vertex, p.normal, e, params_.lambdaData * w});
     }
     const double lb = params_.lambdaBehindAt(it);
     for (const BehindPair& p : behind_) {
-      ne.addPointVector(skin_, ws_, p.vertex, ws_.vertex(p.vertex) - p.target, lb);
+      const Eigen::Vector3d e = ws_.vertex(p.vertex) - p.target;
+      for (int c = 0; c < 3; ++c) rows.push_back({p.vertex, Eigen::Vector3d::Unit(c), e[c], lb});
     }
+    ne.addPointRows(skin_, ws_, chainGroups_, rows);
     const PoseLinearization lin = PoseLinearization::at(pose);
     if (prior_ && params_.lambdaPrior > 0) {
       int k = -1;

@@ -118,6 +118,7 @@ class BodyTracker {
   Eigen::VectorXd shape_;
   SkinningModel skin_;
   SkinningWorkspace ws_;
+  ChainGroups chainGroups_;  ///< the normal equations' dense blocks (one-time setup)
   TriMesh cameraMesh_;
   Rasterizer raster_;
   std::vector<double> normals_;

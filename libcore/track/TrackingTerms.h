@@ -35,6 +35,22 @@ using PoseVector = Eigen::Matrix<double, kPoseDofs, 1>;
 using PoseMatrix = Eigen::Matrix<double, kPoseDofs, kPoseDofs>;
 
 /// @brief Normal equations H x = -g of a sum of squared linearised residuals over x.
+/// @brief One row w (a . J_i x + e)^2 of point i moving along a (PoseNormalEquations).
+struct PointRow {
+  int vertex = 0;
+  Eigen::Vector3d a;
+  double e = 0, w = 0;
+};
+
+/// @brief The points grouped by chain (the joints whose rotation moves them; one-time
+/// setup per body): rows of points sharing a chain have non-zeros in the same columns and
+/// are assembled as one dense block.
+struct ChainGroups {
+  std::vector<int> groupOfPoint;
+  std::vector<std::vector<int>> columns;  ///< per group: its rows' columns, ascending
+  static ChainGroups of(const SkinInfluences& influences);
+};
+
 struct PoseNormalEquations {
   PoseMatrix H = PoseMatrix::Zero();
   PoseVector g = PoseVector::Zero();
@@ -44,6 +60,12 @@ struct PoseNormalEquations {
   /// @p results, chains of @p influences, the last skinning with kSkinPoseJacobian).
   void addPointRow(const SkinInfluences& influences, const SkinningResults& results, int i,
                    const Eigen::Vector3d& a, double e, double w);
+  /// @brief Adds every row of @p rows: the sum of addPointRow() on each, computed per
+  /// chain group of @p groups as one dense J^T W J (Eigen's blocked product) over the
+  /// group's rows, the groups in parallel (TBB) and added in group order, so the result
+  /// does not depend on the thread count.
+  void addPointRows(const SkinInfluences& influences, const SkinningResults& results,
+                    const struct ChainGroups& groups, const std::vector<PointRow>& rows);
   /// @brief Adds w |J_i x + e|^2 (the three rows of point @p i).
   void addPointVector(const SkinInfluences& influences, const SkinningResults& results, int i,
                       const Eigen::Vector3d& e, double w);

@@ -1,7 +1,8 @@
 // Speed of the tracker's per-frame kernel (BodyTracker::track: 6 ICP iterations plus the
 // final evaluation) on the default body rendered into 640x480 depth 2.5 m from the camera,
 // started 5 degrees per joint off. Issue 13's goal: at most 8 ms per frame on 2 cores.
-// --benchmark_filter=TrackFrame; the argument is the thread count.
+// --benchmark_filter=TrackFrame; the argument is the thread count. Measured: 45.0 ms on 1
+// thread, 34.4 ms on 2 (libcore/track/README.md "Speed, second pass").
 
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>

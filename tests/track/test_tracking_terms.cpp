@@ -304,5 +304,80 @@ TEST_F(TrackingTerms, PairSearchesDoNotDependOnTheThreadCount) {
   for (std::size_t i = 0; i < one.second.size(); ++i) EXPECT_EQ(one.second[i].target, two.second[i].target);
 }
 
+TEST_F(TrackingTerms, BlockedAssemblyEqualsTheRowByRowSum) {
+  const SkinningModel skin = SkinningModel::prepare(model());
+  SkinningWorkspace ws(skin);
+  skinBody(skin, somePose(), Eigen::VectorXd(), ws, kSkinPoseJacobian);
+  const ChainGroups groups = ChainGroups::of(skin);
+  ASSERT_GT(groups.columns.size(), 10u);
+  std::vector<PointRow> rows;
+  PoseNormalEquations byRow, blocked;
+  for (int i = 0; i < skin.vertexCount; i += 3) {  // rows of many chains, some points twice
+    const Eigen::Vector3d a = Eigen::Vector3d(std::sin(i), std::cos(1.3 * i), 0.5).normalized();
+    const double e = 0.01 * std::sin(0.37 * i), w = 0.5 + (i % 5);
+    rows.push_back({i, a, e, w});
+    byRow.addPointRow(skin, ws, i, a, e, w);
+    if (i % 9 == 0) {
+      rows.push_back({i, Eigen::Vector3d::UnitY(), -e, 10.0});
+      byRow.addPointRow(skin, ws, i, Eigen::Vector3d::UnitY(), -e, 10.0);
+    }
+  }
+  blocked.addPointRows(skin, ws, groups, rows);
+  const double scale = byRow.H.cwiseAbs().maxCoeff();
+  EXPECT_LT((blocked.H - byRow.H).cwiseAbs().maxCoeff(), 1e-12 * scale);
+  EXPECT_LT((blocked.g - byRow.g).cwiseAbs().maxCoeff(), 1e-12 * byRow.g.cwiseAbs().maxCoeff());
+  // The lower part stays zero: solve() reads the upper one.
+  EXPECT_EQ(PoseMatrix(blocked.H.triangularView<Eigen::StrictlyLower>()).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST_F(TrackingTerms, DepthToModelPairsAreTheNearestVertexPassingTheGates) {
+  const Eigen::Matrix4d T = test::frontCamera();
+  const BodyPose truth = aPose(45.0);
+  const cv::Mat depth = test::renderBodyDepth(model(), truth, Eigen::VectorXd(), T, true, 5);
+  const DepthObservation obs = makeDepthObservation(depth, cv::Mat(), test::kinectCamera(), T, DepthParams{});
+  BodyTracker tracker(model(), Eigen::VectorXd(), nullptr, BodyTrackParams{}, test::kinectCamera());
+  BodyPose start = truth;
+  start.translation += Eigen::Vector3d(0.03, -0.02, 0.04);  // off by 5.4 cm: rings beyond the first
+  start.rotations[16] += Eigen::Vector3d(0.0, 0.0, 0.4);
+  tracker.evaluate(obs, start);
+  const std::vector<double>& v = tracker.workspace().vertices;
+  const std::vector<double>& n = tracker.vertexNormals();
+  const PairGates gates;
+  const int step = 4;
+  const std::vector<DataPair> pairs = findDepthToModelPairs(obs, v, n, gates, step);
+  // Brute force over every front-facing vertex, the same image order.
+  const Eigen::Vector3d eye = obs.cameraCentre();
+  std::vector<DataPair> expected;
+  for (int pv = 0; pv < obs.camera.height; pv += step)
+    for (int pu = 0; pu < obs.camera.width; pu += step) {
+      const std::size_t px = static_cast<std::size_t>(pv) * obs.camera.width + pu;
+      if (!obs.valid(px)) continue;
+      const Eigen::Vector3d u = obs.points[px].cast<double>(), nu = obs.normals[px].cast<double>();
+      int best = -1;
+      double bestD = gates.maxDistanceM * gates.maxDistanceM;
+      for (int i = 0; i < tracker.skinning().vertexCount; ++i) {
+        const Eigen::Vector3d vi(v[3 * i], v[3 * i + 1], v[3 * i + 2]), ni(n[3 * i], n[3 * i + 1], n[3 * i + 2]);
+        if (!(ni.dot(eye - vi) > 0) || ni.dot(nu) < gates.minNormalCos) continue;
+        const double d = (vi - u).squaredNorm();
+        if (d < bestD) best = i, bestD = d;
+      }
+      if (best >= 0) expected.push_back({best, u, nu});
+    }
+  ASSERT_GT(expected.size(), 500u);
+  ASSERT_EQ(pairs.size(), expected.size());
+  int differ = 0;
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    EXPECT_EQ(pairs[k].point, expected[k].point);
+    // The same vertex, or one exactly as near (a tie the grid breaks in its own order).
+    if (pairs[k].vertex != expected[k].vertex) {
+      ++differ;
+      const auto at = [&](int i) { return Eigen::Vector3d(v[3 * i], v[3 * i + 1], v[3 * i + 2]); };
+      EXPECT_EQ((at(pairs[k].vertex) - pairs[k].point).squaredNorm(),
+                (at(expected[k].vertex) - expected[k].point).squaredNorm());
+    }
+  }
+  EXPECT_LE(differ, 2);
+}
+
 }  // namespace
 }  // namespace simulcap
