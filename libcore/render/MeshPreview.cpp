@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 #include "render/Rasterizer.h"
 
@@ -18,6 +19,25 @@ Eigen::Vector3f paletteColor(int k) {
 }
 
 }  // namespace
+
+std::vector<Rgb8> valueColors(const std::vector<float>& values, float lo, float hi) {
+  cv::Mat ramp(256, 1, CV_8UC1);
+  for (int i = 0; i < 256; ++i) ramp.at<std::uint8_t>(i) = static_cast<std::uint8_t>(i);
+  cv::Mat bgr;
+  cv::applyColorMap(ramp, bgr, cv::COLORMAP_TURBO);
+  std::vector<Rgb8> out(values.size());
+  const float span = hi > lo ? hi - lo : 1.0f;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (std::isnan(values[i])) {
+      out[i] = Rgb8(128, 128, 128);
+      continue;
+    }
+    const float t = std::clamp((values[i] - lo) / span, 0.0f, 1.0f);
+    const cv::Vec3b c = bgr.at<cv::Vec3b>(static_cast<int>(std::lround(255.0f * t)));
+    out[i] = Rgb8(c[2], c[1], c[0]);
+  }
+  return out;
+}
 
 cv::Mat renderMeshPreview(const std::vector<const TriMesh*>& meshes,
                           const MeshPreviewOptions& options) {

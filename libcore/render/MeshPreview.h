@@ -21,6 +21,10 @@ struct MeshPreviewOptions {
   Vec3f frameMax = Vec3f::Constant(-1.0f);
 };
 
+/// @brief Per-value colours for a vertex-coloured preview: @p values mapped linearly from
+/// [@p lo, @p hi] (clamped) onto OpenCV's turbo colour map (blue low, red high); NaN grey.
+std::vector<Rgb8> valueColors(const std::vector<float>& values, float lo, float hi);
+
 /// @brief Renders @p meshes (one z-buffer, mesh k drawn as layer k) side by side from
 /// @p options.views directions around the common bounding box's vertical axis. Vertex
 /// colours are used when present, else a fixed colour per mesh; Lambertian shading with a

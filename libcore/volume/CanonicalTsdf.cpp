@@ -1,5 +1,6 @@
 #include "volume/CanonicalTsdf.h"
 
+#include <Eigen/Geometry>
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -64,8 +65,11 @@ CanonicalTsdf::CanonicalTsdf(const TriMesh& body, const std::vector<PointSkin>& 
       const int v = body.faces[face][k];
       if ((body.vertices[v] - x).squaredNorm() < (body.vertices[nearest] - x).squaredNorm()) nearest = v;
     }
+    const Vec3i& t = body.faces[face];
+    const Eigen::Vector3f n = (body.vertices[t[1]] - body.vertices[t[0]]).cross(body.vertices[t[2]] - body.vertices[t[0]]);
     coords_.push_back(c);
     centres_.push_back(x);
+    normals_.push_back(n.squaredNorm() > 0.0f ? Eigen::Vector3f(n.normalized()) : Eigen::Vector3f::Zero());
     skins_.push_back(skin[nearest]);
   }
   const std::size_t n = coords_.size();
@@ -78,7 +82,7 @@ CanonicalTsdf::CanonicalTsdf(const TriMesh& body, const std::vector<PointSkin>& 
 
 TsdfFrameStats CanonicalTsdf::integrate(const std::vector<Eigen::Matrix<double, 3, 4>>& warps, const cv::Mat& depth,
                                         const PinholeCamera& camera, const cv::Mat& normals, const cv::Mat& labels,
-                                        const cv::Mat& color) {
+                                        const cv::Mat& color, const std::vector<Eigen::Vector3f>* displacement) {
   if (depth.type() != CV_32FC1 || depth.cols != camera.width || depth.rows != camera.height) {
     throw std::invalid_argument("CanonicalTsdf::integrate: depth must be CV_32FC1 of the camera's size");
   }
@@ -86,6 +90,9 @@ TsdfFrameStats CanonicalTsdf::integrate(const std::vector<Eigen::Matrix<double, 
       (!labels.empty() && (labels.type() != CV_8UC1 || labels.size() != depth.size())) ||
       (!color.empty() && (color.type() != CV_8UC3 || color.size() != depth.size()))) {
     throw std::invalid_argument("CanonicalTsdf::integrate: normals, labels or colour of another type or size");
+  }
+  if (displacement && displacement->size() != coords_.size()) {
+    throw std::invalid_argument("CanonicalTsdf::integrate: one displacement per voxel");
   }
   std::array<Eigen::Matrix<float, 3, 4>, 256> M;  // indexed by the joints' uint8
   for (std::size_t k = 0; k < M.size(); ++k) M[k].setZero();
@@ -107,7 +114,8 @@ TsdfFrameStats CanonicalTsdf::integrate(const std::vector<Eigen::Matrix<double, 
       for (int k = 1; k < 4; ++k) {
         if (s.weights[k] > 0.0f) A += s.weights[k] * M[s.joints[k]];
       }
-      const Eigen::Vector3f x = A.leftCols<3>() * centres_[i] + A.col(3);
+      const Eigen::Vector3f p = displacement ? Eigen::Vector3f(centres_[i] + (*displacement)[i]) : centres_[i];
+      const Eigen::Vector3f x = A.leftCols<3>() * p + A.col(3);
       if (!(x.z() > 1e-6f)) { ++c.outside; continue; }
       const int u = static_cast<int>(std::lround(fx * x.x() / x.z() + cx));
       const int v = static_cast<int>(std::lround(fy * x.y() / x.z() + cy));
@@ -142,6 +150,14 @@ TsdfFrameStats CanonicalTsdf::integrate(const std::vector<Eigen::Matrix<double, 
   TsdfFrameStats stats;
   for (const Counts& c : counts) stats.updated += c.updated, stats.labelled += c.labelled, stats.outside += c.outside;
   return stats;
+}
+
+std::vector<int> CanonicalTsdf::surfaceVoxels(float maxAbsM, float minWeight) const {
+  std::vector<int> out;
+  for (std::size_t i = 0; i < coords_.size(); ++i) {
+    if (weight_[i] >= minWeight && weight_[i] > 0.0f && std::abs(tsdf_[i]) <= maxAbsM) out.push_back(static_cast<int>(i));
+  }
+  return out;
 }
 
 openvdb::FloatGrid::Ptr CanonicalTsdf::distanceGrid() const {
@@ -200,6 +216,38 @@ void CanonicalTsdf::restore(const std::vector<float>& s) {
   std::copy(at, at + 3 * n, labels_.begin()), at += 3 * n;
   std::copy(at, at + 3 * n, colorSum_.begin()), at += 3 * n;
   std::copy(at, at + n, colorWeight_.begin());
+}
+
+TriMesh observedPart(const TriMesh& levelSet, const openvdb::FloatGrid& weight) {
+  const auto acc = weight.getConstAccessor();
+  const openvdb::math::Transform& xf = weight.transform();
+  std::vector<char> observed(levelSet.vertices.size(), 1);
+  for (std::size_t i = 0; i < levelSet.vertices.size(); ++i) {
+    const Vec3f& v = levelSet.vertices[i];
+    const openvdb::Vec3d q = xf.worldToIndex(openvdb::Vec3d(v.x(), v.y(), v.z()));
+    const openvdb::Coord lo(static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
+                            static_cast<int>(std::floor(q.z())));
+    for (int k = 0; k < 8 && observed[i]; ++k) {
+      if (!(acc.getValue(lo.offsetBy(k & 1, (k >> 1) & 1, (k >> 2) & 1)) > 0.0f)) observed[i] = 0;
+    }
+  }
+  TriMesh out;
+  std::vector<int> index(levelSet.vertices.size(), -1);
+  for (const Vec3i& f : levelSet.faces) {
+    if (!observed[f[0]] || !observed[f[1]] || !observed[f[2]]) continue;
+    Vec3i g;
+    for (int k = 0; k < 3; ++k) {
+      if (index[f[k]] < 0) {
+        index[f[k]] = static_cast<int>(out.vertices.size());
+        out.vertices.push_back(levelSet.vertices[f[k]]);
+        if (levelSet.hasColors()) out.colors.push_back(levelSet.colors[f[k]]);
+        if (!levelSet.normals.empty()) out.normals.push_back(levelSet.normals[f[k]]);
+      }
+      g[k] = index[f[k]];
+    }
+    out.faces.push_back(g);
+  }
+  return out;
 }
 
 }  // namespace simulcap

@@ -76,9 +76,23 @@ class CanonicalTsdf {
   /// canonical coordinates), @p depth (CV_32FC1 metres, 0 = none) of @p camera in the same
   /// coordinates, @p normals (CV_32FC3 camera-frame unit normals facing the camera, or empty),
   /// @p labels (CV_8UC1 garment labels, or empty), @p color (CV_8UC3 BGR, or empty).
+  /// @p displacement (or null): a canonical offset per voxel added before the skinning (the
+  /// embedded deformation's d(x): x_t = A(x) (x + d(x))).
   TsdfFrameStats integrate(const std::vector<Eigen::Matrix<double, 3, 4>>& warps, const cv::Mat& depth,
                            const PinholeCamera& camera, const cv::Mat& normals = cv::Mat(),
-                           const cv::Mat& labels = cv::Mat(), const cv::Mat& color = cv::Mat());
+                           const cv::Mat& labels = cv::Mat(), const cv::Mat& color = cv::Mat(),
+                           const std::vector<Eigen::Vector3f>* displacement = nullptr);
+
+  /// @brief The observed voxels near the fused surface: weight at least @p minWeight and
+  /// |tsdf| at most @p maxAbsM, in voxel order (the embedded deformation's data points).
+  std::vector<int> surfaceVoxels(float maxAbsM, float minWeight) const;
+  /// @brief The fused surface point of voxel @p i: its centre moved by -tsdf along
+  /// normal(i).
+  Eigen::Vector3f surfacePoint(int i) const { return centres_[i] - tsdf_[i] * normals_[i]; }
+  /// @brief The outward normal of voxel @p i's closest body triangle (canonical).
+  const Eigen::Vector3f& normal(int i) const { return normals_[i]; }
+  const std::vector<Eigen::Vector3f>& centres() const { return centres_; }
+  const std::vector<PointSkin>& skins() const { return skins_; }
 
   int voxelCount() const { return static_cast<int>(coords_.size()); }
   const CanonicalTsdfParams& params() const { return params_; }
@@ -113,9 +127,17 @@ class CanonicalTsdf {
   CanonicalTsdfParams params_;
   openvdb::math::Transform::Ptr transform_;
   std::vector<openvdb::Coord> coords_;
-  std::vector<Eigen::Vector3f> centres_;
+  std::vector<Eigen::Vector3f> centres_, normals_;
   std::vector<PointSkin> skins_;
   std::vector<float> tsdf_, weight_, labels_, colorSum_, colorWeight_;
 };
+
+/// @brief The faces of @p levelSet (a mesh of the distance grid, same transform as
+/// @p weight) whose vertices lie in observed cells: every one of the 8 voxels around each
+/// vertex has weight > 0. The level set also runs along the border between observed voxels
+/// and unobserved ones (the background +truncation outside, the flood-filled inside), a
+/// wall no depth ever saw (e.g. under the feet, where fuse.floor_clearance_m leaves the
+/// depth out); this drops it. Unreferenced vertices are removed, colours and normals kept.
+TriMesh observedPart(const TriMesh& levelSet, const openvdb::FloatGrid& weight);
 
 }  // namespace simulcap

@@ -2,6 +2,8 @@
 // written to RUN/eval/<stage>/ (report.json: the summary; frames.csv: per frame).
 
 #include <algorithm>
+#include <array>
+#include <limits>
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
@@ -26,6 +28,7 @@
 #include "io/JointTrack.h"
 #include "io/PngIO.h"
 #include "io/RgbdSequence.h"
+#include "render/MeshPreview.h"
 #include "scene/WorldFrame.h"
 #include "stage/Stage.h"
 
@@ -234,7 +237,10 @@ StageCommand fuseCommand() {
       "outer.ply that lie within 1 cm of surface.ply, among those seen in at least 3 "
       "turn-around frames at incidence under 70 degrees (visible from the main camera, the "
       "envelope moved rigidly with the true pelvis: the turn-around holds the A-pose; an "
-      "approximation for limbs that move).";
+      "approximation for limbs that move). Both also by tenths of the envelope's height "
+      "(by_height, band 0 at the top). Previews: accuracy.png (surface.ply coloured by its "
+      "distance to outer.ply) and completeness.png (outer.ply by its distance to surface.ply), "
+      "0 blue to 2 cm red, four views.";
   spec.positional("RUN", "the run folder (RUN/fuse is evaluated)");
   spec.positional("SEQ", "the sequence with its ground truth");
   return {spec, [](StageContext& ctx) {
@@ -288,10 +294,24 @@ StageCommand fuseCommand() {
               progress.tick();
             }
             int observable = 0, complete = 0;
+            // By tenths of the envelope's height (canonical y points down: band 0 holds the head).
+            float top = std::numeric_limits<float>::max(), bottom = -top;
+            for (const Vec3f& v : outer.vertices) top = std::min(top, v.y()), bottom = std::max(bottom, v.y());
+            const auto bandOf = [&](const Vec3f& p) {
+              return std::clamp(static_cast<int>(10.0f * (p.y() - top) / (bottom - top)), 0, 9);
+            };
+            std::array<int, 10> bandObservable{}, bandComplete{}, bandSamples{};
+            std::array<double, 10> bandError{};
             for (std::size_t i = 0; i < seen.size(); ++i) {
               if (seen[i] < 3) continue;
               ++observable;
               complete += near[i] < 0.01f;
+              ++bandObservable[bandOf(truth.points[i])];
+              bandComplete[bandOf(truth.points[i])] += near[i] < 0.01f;
+            }
+            for (std::size_t i = 0; i < fused.points.size(); ++i) {
+              ++bandSamples[bandOf(fused.points[i])];
+              bandError[bandOf(fused.points[i])] += accMm[i];
             }
             OrderedJson report;
             report["stage"] = "fuse";
@@ -300,12 +320,34 @@ StageCommand fuseCommand() {
             report["accuracy_mm"] = a;
             report["completeness"] = observable > 0 ? static_cast<double>(complete) / observable : 0.0;
             report["observable_share"] = static_cast<double>(observable) / seen.size();
+            OrderedJson bands = OrderedJson::array();
+            for (int b = 0; b < 10; ++b) {
+              OrderedJson band;
+              band["band"] = b;
+              band["accuracy_mean_mm"] = bandSamples[b] ? bandError[b] / bandSamples[b] : 0.0;
+              band["surface_samples"] = bandSamples[b];
+              band["completeness"] = bandObservable[b] ? static_cast<double>(bandComplete[b]) / bandObservable[b] : 0.0;
+              band["observable_samples"] = bandObservable[b];
+              bands.push_back(band);
+            }
+            report["by_height"] = bands;
             report["definitions"] =
                 "accuracy_mm: surface.ply samples to gt/canonical/outer.ply; completeness: outer.ply samples "
                 "within 1 cm of surface.ply among those seen at incidence under 70 degrees in at least 3 "
                 "turn-around frames (the envelope moved rigidly with the true pelvis); observable_share: that "
                 "subset's share of the samples";
             out.writeJson("report.json", report);
+            // Previews: the fused surface coloured by its distance to outer.ply, and outer.ply
+            // by its distance to the fused surface (what fusion missed), 0 (blue) to 2 cm (red).
+            MeshPreviewOptions view;
+            view.views = 4;
+            TriMesh shownSurface = surface, shownOuter = outer;
+            shownSurface.colors = valueColors(PointToMesh(outer).distances(surface.vertices), 0.0f, 0.02f);
+            shownOuter.colors = valueColors(PointToMesh(surface).distances(outer.vertices), 0.0f, 0.02f);
+            const cv::Mat accuracyPng = renderMeshPreview({&shownSurface}, view);
+            const cv::Mat missedPng = renderMeshPreview({&shownOuter}, view);
+            out.write("accuracy.png", [&](const fs::path& t) { writePng(t, accuracyPng); });
+            out.write("completeness.png", [&](const fs::path& t) { writePng(t, missedPng); });
             std::printf("fuse: accuracy mean %.2f median %.2f p90 %.2f mm, completeness %.3f (%d observable samples)\n",
                         summarize(accMm).mean, summarize(accMm).median, quantile(accMm, 0.9), report["completeness"].get<double>(),
                         observable);

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <optional>
 
 #include "base/Error.h"
 #include "base/Files.h"
@@ -24,6 +25,7 @@
 #include "stage/Stage.h"
 #include "volume/BodyWarp.h"
 #include "volume/CanonicalTsdf.h"
+#include "volume/EmbeddedDeformation.h"
 #include "volume/Envelope.h"
 #include "volume/VdbIO.h"
 #include "volume/VolumePreview.h"
@@ -87,9 +89,13 @@ int main(int argc, char** argv) {
       "voxels) holds the TSDF; each voxel is skinned like the nearest body vertex and warped "
       "to every turn-around frame by the joints' relative transforms, then updated "
       "projectively from that frame's depth inside its person mask (libcore/volume/"
-      "CanonicalTsdf.h). Near the surface it votes the frame's parse label and colour. "
+      "CanonicalTsdf.h). After the first frame an embedded deformation (node translations "
+      "on top of the skinning, fuse.deformation) is first fitted to the depth from the "
+      "surface fused so far, and each voxel is displaced by it: the clothes move on the "
+      "body. Near the surface each voxel votes the frame's parse label and colour. "
       "Writes tsdf.vdb (tsdf, weight), parsing.vdb (upper, lower, skin, color), surface.ply "
-      "(the zero level set, canonical main-camera coordinates, coloured by label), "
+      "(the zero level set, canonical main-camera coordinates, coloured by label; with "
+      "fuse.observed_surface_only the faces in observed cells only), "
       "report.json (per-frame timing), surface.png and slices.png. Checkpointed every "
       "fuse.checkpoint_every frames: a killed run resumes to the same files.";
   spec.configSections = {"depth", "person", "fuse"};
@@ -137,12 +143,30 @@ int main(int argc, char** argv) {
     const bool useNormals = config.get<bool>("fuse.view_weight");
     const DepthParams depthParams = DepthParams::fromConfig(config);
     if (checkpointEvery < 0) throw UsageError("config: fuse.checkpoint_every must be >= 0");
+    const EmbeddedDeformationParams deformParams = EmbeddedDeformationParams::fromConfig(config);
+    if (const std::string problem = deformParams.validate(); !problem.empty()) throw UsageError("config: " + problem);
 
     // The canonical body: posed at the first turn-around frame, in main-camera coordinates.
     const TriMesh canonicalBody =
         transformMesh(posedBodyMesh(model, turn.front(), Eigen::VectorXd()), world.worldToMain.cast<float>());
     const auto t0 = std::chrono::steady_clock::now();
     CanonicalTsdf tsdf(canonicalBody, pointSkinsOf(model), params);
+    // The non-rigid refinement: nodes on the canonical body, every band voxel bound once.
+    std::optional<EmbeddedDeformation> deform;
+    std::vector<NodeBinding> voxelBindings;
+    if (deformParams.enabled) {
+      deform.emplace(canonicalBody, pointSkinsOf(model), deformParams);
+      voxelBindings = deform->bind(tsdf.centres(), tsdf.skins());
+      logInfo("fuse: " + std::to_string(deform->nodeCount()) + " deformation nodes, " +
+              std::to_string(deform->edges().size()) + " edges");
+    }
+    const std::size_t stateSize = 9 * static_cast<std::size_t>(tsdf.voxelCount()) + (deform ? 3 * deform->nodeCount() : 0);
+    auto stateOf = [&]() {
+      std::vector<float> state = tsdf.state();
+      if (deform)
+        for (const Eigen::Vector3f& t : deform->translations()) state.insert(state.end(), t.data(), t.data() + 3);
+      return state;
+    };
     const double setupS = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
     StageOutput& out = ctx.openOutput({{"sequence", seqDir}, {"parse", parseDir}, {"floor", a.value("floor")},
@@ -160,9 +184,14 @@ int main(int argc, char** argv) {
           static_cast<int>(done["frames"].size()) != start - range.first) {
         throw InputError(checkpoint, "does not match the turn-around");
       }
-      const std::vector<float> state = readFloatFile(stateFile(start));
-      if (state.size() != 9 * static_cast<std::size_t>(tsdf.voxelCount())) {
-        throw InputError(stateFile(start), "a checkpoint of another band");
+      std::vector<float> state = readFloatFile(stateFile(start));
+      if (state.size() != stateSize) throw InputError(stateFile(start), "a checkpoint of another band or deformation");
+      if (deform) {
+        std::vector<Eigen::Vector3f> t(deform->nodeCount());
+        const std::size_t at = 9 * static_cast<std::size_t>(tsdf.voxelCount());
+        for (int j = 0; j < deform->nodeCount(); ++j) t[j] = Eigen::Vector3f(state[at + 3 * j], state[at + 3 * j + 1], state[at + 3 * j + 2]);
+        deform->setTranslations(t);
+        state.resize(at);
       }
       tsdf.restore(state);
       frames = done["frames"];
@@ -189,20 +218,55 @@ int main(int argc, char** argv) {
         const auto a1 = std::chrono::steady_clock::now();
         const auto warps =
             relativeJointTransforms(rest, turn.front(), turn[f - range.first], world.worldToMain);
-        // The view-angle factor's normals from the bilateral-filtered depth (the sensor's
-        // 1 cm noise at 2.5 m over 5 mm pixels leaves raw normals meaningless).
-        const cv::Mat normals = useNormals ? normalMap(bilateralFilterDepth(depth, depthParams), camera, depthParams) : cv::Mat();
-        const TsdfFrameStats s = tsdf.integrate(warps, depth, camera, normals, labels, color);
+        // The view-angle factor's and the deformation's normals from the bilateral-filtered
+        // depth (the sensor's 1 cm noise at 2.5 m over 5 mm pixels leaves raw normals
+        // meaningless).
+        const cv::Mat filtered = useNormals || deform ? bilateralFilterDepth(depth, depthParams) : cv::Mat();
+        const cv::Mat depthNormals = filtered.empty() ? cv::Mat() : normalMap(filtered, camera, depthParams);
         const auto a2 = std::chrono::steady_clock::now();
+        std::vector<Eigen::Vector3f> displacement;
+        DeformationFitStats fit;
+        if (deform) {
+          // Fitted to the surface fused so far (none at the first frame: its cloth is the
+          // canonical state, translations 0).
+          const std::vector<int> surface = tsdf.surfaceVoxels(0.5f * static_cast<float>(params.voxelM), 0.5f);
+          std::vector<Eigen::Vector3f> points(surface.size()), pointNormals(surface.size());
+          std::vector<PointSkin> skins(surface.size());
+          std::vector<NodeBinding> bindings(surface.size());
+          for (std::size_t k = 0; k < surface.size(); ++k) {
+            points[k] = tsdf.surfacePoint(surface[k]);
+            pointNormals[k] = tsdf.normal(surface[k]);
+            skins[k] = tsdf.skins()[surface[k]];
+            bindings[k] = voxelBindings[surface[k]];
+          }
+          if (!surface.empty()) {
+            fit = deform->fit(points, pointNormals, skins, bindings, warps, filtered, depthNormals, camera);
+          }
+          displacement = deform->displacements(voxelBindings);
+        }
+        const auto a3 = std::chrono::steady_clock::now();
+        const TsdfFrameStats s = tsdf.integrate(warps, depth, camera, useNormals ? depthNormals : cv::Mat(), labels,
+                                                color, deform ? &displacement : nullptr);
+        const auto a4 = std::chrono::steady_clock::now();
         OrderedJson row;
         row["frame"] = f;
         row["read_and_mask_ms"] = std::chrono::duration<double, std::milli>(a1 - a0).count();
-        row["integrate_ms"] = std::chrono::duration<double, std::milli>(a2 - a1).count();
+        row["normals_ms"] = std::chrono::duration<double, std::milli>(a2 - a1).count();
+        row["deform_ms"] = std::chrono::duration<double, std::milli>(a3 - a2).count();
+        row["integrate_ms"] = std::chrono::duration<double, std::milli>(a4 - a3).count();
         row["updated_voxels"] = s.updated;
         row["labelled_voxels"] = s.labelled;
+        if (deform) {
+          row["deform_points"] = fit.points;
+          row["deform_pairs"] = fit.pairs;
+          row["deform_rms_before_mm"] = 1e3 * fit.rmsBeforeM;
+          row["deform_rms_after_mm"] = 1e3 * fit.rmsAfterM;
+          row["deform_max_translation_mm"] = 1e3 * fit.maxTranslationM;
+          row["deform_cg_iterations"] = fit.cgIterations;
+        }
         frames.push_back(row);
         if (checkpointEvery > 0 && (f - range.first + 1) % checkpointEvery == 0 && f + 1 < range.end) {
-          writeFloatFile(stateFile(f + 1), tsdf.state());
+          writeFloatFile(stateFile(f + 1), stateOf());
           writeJsonAtomic(checkpoint, OrderedJson{{"next_frame", f + 1}, {"frames", frames}});
           std::error_code ignored;  // the state this one replaces
           if (f + 1 - checkpointEvery > range.first) fs::remove(stateFile(f + 1 - checkpointEvery), ignored);
@@ -213,7 +277,8 @@ int main(int argc, char** argv) {
     const auto e0 = std::chrono::steady_clock::now();
     const openvdb::FloatGrid::Ptr distance = tsdf.distanceGrid();
     const std::array<openvdb::FloatGrid::Ptr, 3> labels = {tsdf.labelGrid(1), tsdf.labelGrid(2), tsdf.labelGrid(3)};
-    const TriMesh surface = surfaceOf(*distance, labels);
+    const TriMesh levelSet = surfaceOf(*distance, labels);
+    const TriMesh surface = config.get<bool>("fuse.observed_surface_only") ? observedPart(levelSet, *tsdf.weightGrid()) : levelSet;
     openvdb::MetaMap meta;
     meta.insertMeta("first_frame", openvdb::Int32Metadata(range.first));
     meta.insertMeta("frame", openvdb::StringMetadata("canonical: main camera at the first turn-around frame"));
@@ -233,6 +298,7 @@ int main(int argc, char** argv) {
     report["first_frame"] = range.first;
     report["frames"] = range.size();
     report["band_voxels"] = tsdf.voxelCount();
+    report["deformation_nodes"] = deform ? deform->nodeCount() : 0;
     report["setup_s"] = setupS;
     report["extract_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - e0).count();
     report["surface_vertices"] = static_cast<int>(surface.vertices.size());

@@ -2,7 +2,9 @@
 // CanonicalTsdf.h): the band (5 mm voxels, 6 cm outside and 2 cm inside) around the default
 // body in the A-pose 2.5 m in front of a 640x480 camera, its own clean depth, labels and
 // colour, every voxel warped by the blend of its joints' transforms. The goal (issue 15):
-// at least 30 frames per second on 2 cores.
+// at least 30 frames per second on 2 cores. BM_FuseFrame_Deformation: the non-rigid
+// refinement of the same frame (EmbeddedDeformation.h: the fit of the node translations to
+// the depth from the fused surface's points, then every voxel's displacement) before it.
 
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
@@ -10,7 +12,10 @@
 #include "RenderedBody.h"
 #include "body/BodyMesh.h"
 #include "body/DefaultBody.h"
+#include "camera/DepthFilter.h"
+#include "camera/PointCloud.h"
 #include "volume/CanonicalTsdf.h"
+#include "volume/EmbeddedDeformation.h"
 
 namespace {
 
@@ -53,6 +58,36 @@ void BM_FuseFrame_DefaultBody(benchmark::State& state) {
   state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_FuseFrame_DefaultBody)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_FuseFrame_Deformation(benchmark::State& state) {
+  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(state.range(0)));
+  const Scene scene;
+  CanonicalTsdf tsdf(scene.body, scene.skin, CanonicalTsdfParams{});
+  tsdf.integrate(scene.warps, scene.depth, test::kinectCamera(), cv::Mat(), scene.labels, scene.color);
+  const EmbeddedDeformation start(scene.body, scene.skin, EmbeddedDeformationParams{});
+  const std::vector<NodeBinding> voxelBindings = start.bind(tsdf.centres(), tsdf.skins());
+  const std::vector<int> surface = tsdf.surfaceVoxels(0.0025f, 0.5f);
+  std::vector<Eigen::Vector3f> points, normals;
+  std::vector<PointSkin> skins;
+  std::vector<NodeBinding> bindings;
+  for (int i : surface) {
+    points.push_back(tsdf.surfacePoint(i)), normals.push_back(tsdf.normal(i));
+    skins.push_back(tsdf.skins()[i]), bindings.push_back(voxelBindings[i]);
+  }
+  const DepthParams dp;
+  const cv::Mat filtered = bilateralFilterDepth(scene.depth, dp);
+  const cv::Mat depthNormals = normalMap(filtered, test::kinectCamera(), dp);
+  int pairs = 0;
+  for (auto _ : state) {
+    EmbeddedDeformation deform = start;
+    pairs = deform.fit(points, normals, skins, bindings, scene.warps, filtered, depthNormals, test::kinectCamera()).pairs;
+    benchmark::DoNotOptimize(deform.displacements(voxelBindings).data());
+  }
+  state.counters["nodes"] = start.nodeCount();
+  state.counters["surface_points"] = static_cast<double>(points.size());
+  state.counters["pairs"] = pairs;
+}
+BENCHMARK(BM_FuseFrame_Deformation)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

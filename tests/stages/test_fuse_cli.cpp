@@ -1,6 +1,7 @@
 // simulcap-fuse (part 1) on the shared tiny sequence with the ground-truth poses (the
 // track-body oracle) and parse's labels: the artifact's files, a closed surface near the
-// camera where the person stands, identical files after a kill, and bad input.
+// camera where the person stands, identical files after a kill, and bad input (missing or
+// mis-sized labels, a wrong body, poses of another body, a frame without valid depth).
 #include <gtest/gtest.h>
 
 #include <opencv2/imgcodecs.hpp>
@@ -71,6 +72,21 @@ TEST_F(FuseCli, BadInputExitsTwoNamingTheFileAndWritesNothing) {
   a = args("o");
   a[2] = (tmp_ / "small").string();
   EXPECT_BAD_INPUT(run("fuse", a), label.filename().string(), "size");
+  // A turn-around frame without valid depth: the sequence linked, one depth image zero.
+  const fs::path zero = tmp_ / "zero";
+  fs::create_directories(zero / "depth");
+  for (const auto& e : fs::directory_iterator(seq_)) {
+    if (e.path().filename() != "depth") fs::create_symlink(e.path(), zero / e.path().filename());
+  }
+  for (const auto& e : fs::directory_iterator(seq_ / "depth")) fs::create_symlink(e.path(), zero / "depth" / e.path().filename());
+  const fs::path empty = zero / "depth" / frameFileName(RgbdSequence::open(seq_).turnaround()->first + 3, ".png");
+  const cv::Mat like = cv::imread(fs::read_symlink(empty).string(), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(like.empty());
+  fs::remove(empty);
+  cv::imwrite(empty.string(), cv::Mat::zeros(like.size(), like.type()));
+  a = args("o");
+  a[0] = zero.string();
+  EXPECT_BAD_INPUT(run("fuse", a), empty.filename().string(), "");
   EXPECT_FALSE(fs::exists(tmp_ / "o"));
 }
 

@@ -1,14 +1,18 @@
 // The canonical TSDF (libcore/volume/CanonicalTsdf.h) on procedural scenes with exact depth:
 // projective distances to a plane and a sphere, a voxel warped through a known joint
 // transform, the sign beyond the band after the flood fill, label accumulation, and the
-// checkpoint state.
+// checkpoint state; the embedded deformation (EmbeddedDeformation.h): bindings, a known
+// displacement's normal part recovered from exact depth, a displaced integration, thread independence.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
 
 #include "mesh/TriMesh.h"
+#include "config/Config.h"
 #include "volume/CanonicalTsdf.h"
+#include "volume/EmbeddedDeformation.h"
 
 namespace simulcap {
 namespace {
@@ -153,6 +157,141 @@ TEST(CanonicalTsdf, LabelsAreCountedNearTheSurfaceOnlyAndTheStateRoundTrips) {
   again.integrate(identityWarps(), plane, kCamera, cv::Mat(), lower, blue);
   EXPECT_EQ(again.state(), tsdf.state());
   EXPECT_THROW(again.restore(std::vector<float>(3)), std::invalid_argument);
+}
+
+/// @brief Camera-frame unit normals of the sphere (@p c, @p r) where @p depth has a point.
+cv::Mat sphereNormals(const cv::Mat& depth, const Eigen::Vector3d& c, double r) {
+  cv::Mat n(depth.size(), CV_32FC3, cv::Scalar::all(0));
+  for (int v = 0; v < depth.rows; ++v)
+    for (int u = 0; u < depth.cols; ++u) {
+      const float z = depth.at<float>(v, u);
+      if (!(z > 0)) continue;
+      const Eigen::Vector3d p((u - kCamera.cx) * z / kCamera.fx, (v - kCamera.cy) * z / kCamera.fy, z);
+      const Eigen::Vector3d m = (p - c) / r;
+      n.at<cv::Vec3f>(v, u) = cv::Vec3f(m.x(), m.y(), m.z());
+    }
+  return n;
+}
+
+TEST(EmbeddedDeformation, BindsToNearNodesOfCompatibleJointsOnly) {
+  const TriMesh body = makeUvSphere(Vec3f(0, 0, 2.3f), 0.3f, 48, 96);
+  std::vector<PointSkin> skin = rigidSkin(body, 0);  // pelvis
+  for (std::size_t i = 0; i < body.vertices.size(); ++i) {
+    if (body.vertices[i].x() > 0.1f) skin[i].joints[0] = 20;  // left wrist: not next to the pelvis
+  }
+  EmbeddedDeformationParams params;
+  const EmbeddedDeformation ed(body, skin, params);
+  ASSERT_GT(ed.nodeCount(), 100);
+  std::vector<Eigen::Vector3f> points;
+  std::vector<PointSkin> skins;
+  for (std::size_t i = 0; i < body.vertices.size(); i += 7) points.push_back(body.vertices[i]), skins.push_back(skin[i]);
+  const std::vector<NodeBinding> b = ed.bind(points, skins);
+  int bound = 0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    float sum = 0;
+    for (int q = 0; q < 4; ++q) {
+      if (b[i].nodes[q] < 0) continue;
+      sum += b[i].weights[q];
+      EXPECT_LE((ed.node(b[i].nodes[q]) - points[i]).norm(), 2 * params.nodeSpacingM + 1e-6);
+      EXPECT_EQ(ed.nodeJoint(b[i].nodes[q]), dominantJoint(skins[i]));
+    }
+    if (sum > 0) {
+      ++bound;
+      EXPECT_NEAR(sum, 1.0f, 1e-5f);
+    }
+  }
+  EXPECT_EQ(bound, static_cast<int>(b.size()));
+  for (const auto& [j, k] : ed.edges()) EXPECT_EQ(ed.nodeJoint(j), ed.nodeJoint(k));
+}
+
+TEST(EmbeddedDeformation, MovesTheSurfaceOntoAShiftedObservation) {
+  // The canonical surface: a sphere; the frame's depth: the same sphere moved by delta (the
+  // cloth moved on a body that did not). Exact depth, identity warps.
+  const Eigen::Vector3d c(0, 0, 2.3), delta(0.004, -0.003, -0.008);
+  const TriMesh body = makeUvSphere(Vec3f(0, 0, 2.3f), 0.3f, 48, 96);
+  const std::vector<PointSkin> skin = rigidSkin(body, 0);
+  EmbeddedDeformationParams params;
+  params.iterations = 5;
+  EmbeddedDeformation ed(body, skin, params);
+  // Surface points about 5 mm apart, as the fused surface's voxels.
+  const TriMesh dense = makeUvSphere(Vec3f(0, 0, 2.3f), 0.3f, 192, 384);
+  std::vector<Eigen::Vector3f> points, normals;
+  std::vector<PointSkin> skins;
+  for (const Vec3f& v : dense.vertices) {
+    const Eigen::Vector3f n = (v - Vec3f(0, 0, 2.3f)).normalized();
+    if (n.z() > -0.2f) continue;  // the front (facing the camera at the origin)
+    points.push_back(v), normals.push_back(n), skins.push_back(skin.front());
+  }
+  const std::vector<NodeBinding> b = ed.bind(points, skins);
+  const cv::Mat depth = sphereDepth(c + delta, 0.3);
+  const cv::Mat depthNormals = sphereNormals(depth, c + delta, 0.3);
+  auto fitWith = [&](int threads) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    EmbeddedDeformation copy = ed;
+    const DeformationFitStats s = copy.fit(points, normals, skins, b, identityWarps(), depth, depthNormals, kCamera);
+    return std::make_pair(s, copy.translations());
+  };
+  const auto [stats, t] = fitWith(2);
+  const auto [stats1, t1] = fitWith(1);  // the same translations for one thread
+  ASSERT_EQ(t1.size(), t.size());
+  for (std::size_t j = 0; j < t.size(); ++j) EXPECT_EQ(t1[j], t[j]);
+  EXPECT_EQ(stats1.cgIterations, stats.cgIterations);
+  EXPECT_GT(stats.rmsBeforeM, 0.005);
+  EXPECT_LT(stats.rmsAfterM, 0.0005);
+  ed.setTranslations(t);
+  int checked = 0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (normals[i].z() > -0.8f) continue;  // the middle of the cap: well inside the observed part
+    // Point-to-plane pairs see the shift along the normal only: a tangential slide of a
+    // node leaves the surface where it is, and the regularisers keep it small.
+    EXPECT_NEAR(normals[i].cast<double>().dot(ed.displacement(b[i]).cast<double>()), normals[i].cast<double>().dot(delta), 0.001) << i;
+    ++checked;
+  }
+  EXPECT_GT(checked, 100);
+}
+
+TEST(EmbeddedDeformation, IntegrationReadsTheDepthAtTheDisplacedVoxel) {
+  // A plane at z = 2 and every voxel displaced 1 cm towards the camera: each voxel's
+  // distance is that of the point 1 cm nearer, 1 cm more than without.
+  const TriMesh body = makeUvSphere(Vec3f(0, 0, 2.3f), 0.3f, 48, 96);
+  CanonicalTsdfParams params;
+  params.truncationM = 0.05;
+  CanonicalTsdf plain(body, rigidSkin(body, 0), params), moved(body, rigidSkin(body, 0), params);
+  const cv::Mat depth(kCamera.height, kCamera.width, CV_32FC1, cv::Scalar(2.0f));
+  const std::vector<Eigen::Vector3f> d(moved.voxelCount(), Eigen::Vector3f(0, 0, -0.01f));
+  plain.integrate(identityWarps(), depth, kCamera);
+  moved.integrate(identityWarps(), depth, kCamera, cv::Mat(), cv::Mat(), cv::Mat(), &d);
+  int checked = 0;
+  for (int i = 0; i < plain.voxelCount(); ++i) {
+    if (!(plain.weight(i) > 0) || !(moved.weight(i) > 0) || std::abs(plain.distance(i)) > 0.03f) continue;
+    EXPECT_NEAR(moved.distance(i), plain.distance(i) + 0.01f, 1e-5f);
+    ++checked;
+  }
+  EXPECT_GT(checked, 1000);
+  const std::vector<Eigen::Vector3f> wrong(3);
+  EXPECT_THROW(moved.integrate(identityWarps(), depth, kCamera, cv::Mat(), cv::Mat(), cv::Mat(), &wrong),
+               std::invalid_argument);
+}
+
+TEST(EmbeddedDeformationParams, DefaultsFileMatchesTheStructDefaults) {
+  Config c = Config::loadDefaults(Config::defaultDirectory() / "default.jsonc");
+  const EmbeddedDeformationParams p = EmbeddedDeformationParams::fromConfig(c), d;
+  EXPECT_EQ(p.enabled, d.enabled);
+  EXPECT_EQ(p.nodeSpacingM, d.nodeSpacingM);
+  EXPECT_EQ(p.nodesPerPoint, d.nodesPerPoint);
+  EXPECT_EQ(p.graphNeighbours, d.graphNeighbours);
+  EXPECT_EQ(p.iterations, d.iterations);
+  EXPECT_EQ(p.maxDistanceM, d.maxDistanceM);
+  EXPECT_EQ(p.minNormalCos, d.minNormalCos);
+  EXPECT_EQ(p.robustScaleM, d.robustScaleM);
+  EXPECT_EQ(p.lambdaSmooth, d.lambdaSmooth);
+  EXPECT_EQ(p.lambdaTemporal, d.lambdaTemporal);
+  EXPECT_EQ(p.lambdaZero, d.lambdaZero);
+  EXPECT_EQ(p.maxCgIterations, d.maxCgIterations);
+  EXPECT_EQ(p.cgTolerance, d.cgTolerance);
+  EXPECT_TRUE(p.validate().empty());
+  c.set("fuse.deformation.nodes_per_point=5");
+  EXPECT_NE(EmbeddedDeformationParams::fromConfig(c).validate().find("nodes_per_point"), std::string::npos);
 }
 
 }  // namespace
