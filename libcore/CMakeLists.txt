@@ -51,7 +51,7 @@ target_include_directories(simulcap_io SYSTEM PRIVATE ${SIMULCAP_STB_INCLUDE_DIR
 simulcap_glob(VOLUME_SRC volume)
 simulcap_module(simulcap_volume SOURCES ${VOLUME_SRC}
   PUBLIC_DEPS simulcap_base simulcap_mesh simulcap_camera simulcap_body OpenVDB::openvdb opencv_core
-  PRIVATE_DEPS opencv_imgproc TBB::tbb)
+  PRIVATE_DEPS simulcap_image opencv_imgproc TBB::tbb)
 
 simulcap_glob(BODY_SRC body)
 simulcap_module(simulcap_body SOURCES ${BODY_SRC}

@@ -11,6 +11,9 @@
 #include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/SignedFloodFill.h>
 
+#include "image/Colorize.h"
+#include "volume/Envelope.h"
+
 namespace simulcap {
 
 namespace {
@@ -216,6 +219,22 @@ void CanonicalTsdf::restore(const std::vector<float>& s) {
   std::copy(at, at + 3 * n, labels_.begin()), at += 3 * n;
   std::copy(at, at + 3 * n, colorSum_.begin()), at += 3 * n;
   std::copy(at, at + n, colorWeight_.begin());
+}
+
+TriMesh labelledLevelSet(const openvdb::FloatGrid& tsdf, const std::array<openvdb::FloatGrid::Ptr, 3>& labels) {
+  TriMesh m = levelSetMesh(tsdf);
+  for (const Vec3f& v : m.vertices) {
+    const openvdb::Coord c = openvdb::Coord::round(tsdf.transform().worldToIndex(openvdb::Vec3d(v.x(), v.y(), v.z())));
+    int best = 0;
+    float most = 0.0f;
+    for (int l = 0; l < 3; ++l) {
+      const float f = labels[l]->tree().getValue(c);
+      if (f > most) most = f, best = l + 1;
+    }
+    const cv::Vec3b bgr = labelColor(best);
+    m.colors.push_back(Rgb8{bgr[2], bgr[1], bgr[0]});
+  }
+  return m;
 }
 
 TriMesh observedPart(const TriMesh& levelSet, const openvdb::FloatGrid& weight) {

@@ -132,6 +132,11 @@ class CanonicalTsdf {
   std::vector<float> tsdf_, weight_, labels_, colorSum_, colorWeight_;
 };
 
+/// @brief The zero level set of @p tsdf as a mesh (levelSetMesh), each vertex coloured by
+/// the most frequent label of @p labels (upper, lower, skin grids) at its nearest voxel
+/// (image/Colorize.h labelColor; none voted: label 0's colour).
+TriMesh labelledLevelSet(const openvdb::FloatGrid& tsdf, const std::array<openvdb::FloatGrid::Ptr, 3>& labels);
+
 /// @brief The faces of @p levelSet (a mesh of the distance grid, same transform as
 /// @p weight) whose vertices lie in observed cells: every one of the 8 voxels around each
 /// vertex has weight > 0. The level set also runs along the border between observed voxels

@@ -57,24 +57,6 @@ double totalTurn(const std::vector<BodyPose>& poses) {
   return turn;
 }
 
-/// @brief The zero level set of @p tsdf as a mesh, each vertex coloured by the most frequent
-/// label of the parsing grids at it.
-TriMesh surfaceOf(const openvdb::FloatGrid& tsdf, const std::array<openvdb::FloatGrid::Ptr, 3>& labels) {
-  TriMesh m = levelSetMesh(tsdf);
-  for (const Vec3f& v : m.vertices) {
-    const openvdb::Coord c = openvdb::Coord::round(tsdf.transform().worldToIndex(openvdb::Vec3d(v.x(), v.y(), v.z())));
-    int best = 0;
-    float most = 0.0f;
-    for (int l = 0; l < 3; ++l) {
-      const float f = labels[l]->tree().getValue(c);
-      if (f > most) most = f, best = l + 1;
-    }
-    const cv::Vec3b bgr = labelColor(best);
-    m.colors.push_back(Rgb8{bgr[2], bgr[1], bgr[0]});
-  }
-  return m;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -277,7 +259,7 @@ int main(int argc, char** argv) {
     const auto e0 = std::chrono::steady_clock::now();
     const openvdb::FloatGrid::Ptr distance = tsdf.distanceGrid();
     const std::array<openvdb::FloatGrid::Ptr, 3> labels = {tsdf.labelGrid(1), tsdf.labelGrid(2), tsdf.labelGrid(3)};
-    const TriMesh levelSet = surfaceOf(*distance, labels);
+    const TriMesh levelSet = labelledLevelSet(*distance, labels);
     const TriMesh surface = config.get<bool>("fuse.observed_surface_only") ? observedPart(levelSet, *tsdf.weightGrid()) : levelSet;
     openvdb::MetaMap meta;
     meta.insertMeta("first_frame", openvdb::Int32Metadata(range.first));
