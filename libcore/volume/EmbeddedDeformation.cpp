@@ -76,6 +76,7 @@ EmbeddedDeformationParams EmbeddedDeformationParams::fromConfig(const Config& c)
   p.lambdaSmooth = c.get<double>("fuse.deformation.lambda_smooth");
   p.lambdaTemporal = c.get<double>("fuse.deformation.lambda_temporal");
   p.lambdaZero = c.get<double>("fuse.deformation.lambda_zero");
+  p.lambdaSkin = c.get<double>("fuse.deformation.lambda_skin");
   p.maxCgIterations = c.get<int>("fuse.deformation.max_cg_iterations");
   p.cgTolerance = c.get<double>("fuse.deformation.cg_tolerance");
   return p;
@@ -89,7 +90,7 @@ std::string EmbeddedDeformationParams::validate() const {
   if (!(maxDistanceM > 0)) return "fuse.deformation.max_distance_m must be > 0";
   if (!(minNormalCos >= -1 && minNormalCos <= 1)) return "fuse.deformation.min_normal_cos must be in [-1, 1]";
   if (!(robustScaleM > 0)) return "fuse.deformation.robust_scale_m must be > 0";
-  if (!(lambdaSmooth >= 0) || !(lambdaTemporal >= 0) || !(lambdaZero >= 0)) {
+  if (!(lambdaSmooth >= 0) || !(lambdaTemporal >= 0) || !(lambdaZero >= 0) || !(lambdaSkin >= 0)) {
     return "fuse.deformation.lambda_* must be >= 0";
   }
   if (!(lambdaTemporal + lambdaZero > 0)) {
@@ -250,7 +251,7 @@ DeformationFitStats EmbeddedDeformation::fit(const std::vector<Eigen::Vector3f>&
                                              const std::vector<NodeBinding>& bindings,
                                              const std::vector<Eigen::Matrix<double, 3, 4>>& warps,
                                              const cv::Mat& depth, const cv::Mat& depthNormals,
-                                             const PinholeCamera& camera) {
+                                             const PinholeCamera& camera, const std::vector<float>* skinShare) {
   const std::size_t n = points.size();
   if (normals.size() != n || skins.size() != n || bindings.size() != n) {
     throw std::invalid_argument("EmbeddedDeformation::fit: points, normals, skins and bindings differ in size");
@@ -313,7 +314,21 @@ DeformationFitStats EmbeddedDeformation::fit(const std::vector<Eigen::Vector3f>&
     std::vector<int> fill(adjStart.begin(), adjStart.end() - 1);
     for (const auto& [j, k] : edges_) adj[fill[j]++] = k, adj[fill[k]++] = j;
   }
-  const double ls = params_.lambdaSmooth, lt = params_.lambdaTemporal, l0 = params_.lambdaZero;
+  const double ls = params_.lambdaSmooth, lt = params_.lambdaTemporal;
+  // The zero term per node: lambda_zero, plus lambda_skin times the node's skin share (bare
+  // skin moves with the skinning; only the clothes move on the body).
+  std::vector<double> zero(static_cast<std::size_t>(N), params_.lambdaZero);
+  if (skinShare) {
+    if (skinShare->size() != n) throw std::invalid_argument("EmbeddedDeformation::fit: one skin share per point");
+    for (int j = 0; j < N; ++j) {
+      double s = 0, w = 0;
+      for (int e = byNode.start[j]; e < byNode.start[j + 1]; ++e) {
+        s += byNode.weight[e] * (*skinShare)[byNode.point[e]];
+        w += byNode.weight[e];
+      }
+      if (w > 0) zero[j] += params_.lambdaSkin * s / w;
+    }
+  }
   using Vec = std::vector<Eigen::Vector3d>;
   // y = H v: data J^T W J v + smoothness Laplacian + (lt + l0) v. Gathered per node in
   // its point order: deterministic for any thread count.
@@ -328,7 +343,7 @@ DeformationFitStats EmbeddedDeformation::fit(const std::vector<Eigen::Vector3f>&
       pointDot[i] = weight[i] * s;
     });
     tbb::parallel_for(0, N, [&](int j) {
-      Eigen::Vector3d acc = (lt + l0) * v[j];
+      Eigen::Vector3d acc = (lt + zero[j]) * v[j];
       for (int e = byNode.start[j]; e < byNode.start[j + 1]; ++e) {
         const int i = byNode.point[e];
         if (weight[i] > 0) acc += byNode.weight[e] * pointDot[i] * rowA[i];
@@ -349,8 +364,8 @@ DeformationFitStats EmbeddedDeformation::fit(const std::vector<Eigen::Vector3f>&
     std::vector<Eigen::Matrix3d> precond(N);
     tbb::parallel_for(0, N, [&](int j) {
       const Eigen::Vector3d t = translations_[j].cast<double>();
-      Eigen::Vector3d acc = lt * (t - previous[j].cast<double>()) + l0 * t;
-      Eigen::Matrix3d P = (lt + l0) * Eigen::Matrix3d::Identity();
+      Eigen::Vector3d acc = lt * (t - previous[j].cast<double>()) + zero[j] * t;
+      Eigen::Matrix3d P = (lt + zero[j]) * Eigen::Matrix3d::Identity();
       for (int e = byNode.start[j]; e < byNode.start[j + 1]; ++e) {
         const int i = byNode.point[e];
         if (weight[i] <= 0) continue;

@@ -25,7 +25,8 @@
 ///   E(t) = sum_i rho(n_i . (x_t,i - u_i))                 (n_i the depth normal; Huber rho)
 ///        + l_smooth   sum_(j,k) |t_j - t_k|^2           (graph edges: nearest nodes)
 ///        + l_temporal sum_j |t_j - t_j^prev|^2           (the previous frame's)
-///        + l_zero     sum_j |t_j|^2                      (towards the canonical state)
+///        + sum_j (l_zero + l_skin s_j) |t_j|^2            (towards the canonical state;
+///                                                       s_j the node's skin share)
 ///
 /// by preconditioned conjugate gradients, matrix-free (block-Jacobi preconditioner). All
 /// terms are sums in metres squared: a point's data term weighs as much as one edge's
@@ -58,6 +59,7 @@ struct EmbeddedDeformationParams {
   double lambdaSmooth = 2.0;       ///< per edge
   double lambdaTemporal = 1.0;     ///< per node
   double lambdaZero = 0.01;        ///< per node
+  double lambdaSkin = 10.0;        ///< per node, times its points' skin share (added to lambdaZero)
   int maxCgIterations = 100;
   double cgTolerance = 1e-4;       ///< relative residual at which CG stops
 
@@ -102,10 +104,14 @@ class EmbeddedDeformation {
   /// theirs, @p warps the 24 canonical-to-frame M_k (CanonicalTsdf::integrate's),
   /// @p depth (CV_32FC1 metres, 0 = none) and @p depthNormals (CV_32FC3 camera-frame unit
   /// normals) of @p camera. The previous translations are the temporal term's and the start.
+  /// @p skinShare (or null): per point the share of its label votes that are skin; a node's
+  /// zero term is lambdaZero + lambdaSkin * its points' mean share (bare skin moves with the
+  /// skinning).
   DeformationFitStats fit(const std::vector<Eigen::Vector3f>& points, const std::vector<Eigen::Vector3f>& normals,
                           const std::vector<PointSkin>& skins, const std::vector<NodeBinding>& bindings,
                           const std::vector<Eigen::Matrix<double, 3, 4>>& warps, const cv::Mat& depth,
-                          const cv::Mat& depthNormals, const PinholeCamera& camera);
+                          const cv::Mat& depthNormals, const PinholeCamera& camera,
+                          const std::vector<float>* skinShare = nullptr);
 
   int nodeCount() const { return static_cast<int>(nodes_.size()); }
   const Eigen::Vector3f& node(int j) const { return nodes_[j]; }

@@ -215,14 +215,18 @@ int main(int argc, char** argv) {
           std::vector<Eigen::Vector3f> points(surface.size()), pointNormals(surface.size());
           std::vector<PointSkin> skins(surface.size());
           std::vector<NodeBinding> bindings(surface.size());
+          std::vector<float> skinShare(surface.size(), 0.0f);
           for (std::size_t k = 0; k < surface.size(); ++k) {
+            const float votes = tsdf.labelFrequency(surface[k], 1) + tsdf.labelFrequency(surface[k], 2) +
+                                tsdf.labelFrequency(surface[k], 3);
+            if (votes > 0.0f) skinShare[k] = tsdf.labelFrequency(surface[k], 3) / votes;
             points[k] = tsdf.surfacePoint(surface[k]);
             pointNormals[k] = tsdf.normal(surface[k]);
             skins[k] = tsdf.skins()[surface[k]];
             bindings[k] = voxelBindings[surface[k]];
           }
           if (!surface.empty()) {
-            fit = deform->fit(points, pointNormals, skins, bindings, warps, filtered, depthNormals, camera);
+            fit = deform->fit(points, pointNormals, skins, bindings, warps, filtered, depthNormals, camera, &skinShare);
           }
           displacement = deform->displacements(voxelBindings);
         }

@@ -248,6 +248,14 @@ TEST(EmbeddedDeformation, MovesTheSurfaceOntoAShiftedObservation) {
     ++checked;
   }
   EXPECT_GT(checked, 100);
+  // Bare skin does not slide: with every point's votes skin, lambda_skin holds the nodes.
+  EmbeddedDeformationParams held = params;
+  held.lambdaSkin = 1e4;
+  EmbeddedDeformation skinOnly(body, skin, held);
+  const std::vector<float> allSkin(points.size(), 1.0f);
+  const DeformationFitStats s = skinOnly.fit(points, normals, skins, b, identityWarps(), depth, depthNormals, kCamera, &allSkin);
+  EXPECT_LT(s.maxTranslationM, 0.001);
+  EXPECT_GT(stats.maxTranslationM, 0.005);
 }
 
 TEST(EmbeddedDeformation, IntegrationReadsTheDepthAtTheDisplacedVoxel) {
@@ -287,6 +295,7 @@ TEST(EmbeddedDeformationParams, DefaultsFileMatchesTheStructDefaults) {
   EXPECT_EQ(p.lambdaSmooth, d.lambdaSmooth);
   EXPECT_EQ(p.lambdaTemporal, d.lambdaTemporal);
   EXPECT_EQ(p.lambdaZero, d.lambdaZero);
+  EXPECT_EQ(p.lambdaSkin, d.lambdaSkin);
   EXPECT_EQ(p.maxCgIterations, d.maxCgIterations);
   EXPECT_EQ(p.cgTolerance, d.cgTolerance);
   EXPECT_TRUE(p.validate().empty());
