@@ -10,6 +10,7 @@
 #include <map>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 
 #include "config/Config.h"
 #include "body/Skeleton.h"
@@ -176,6 +177,13 @@ EmbeddedDeformation::EmbeddedDeformation(const TriMesh& body, const std::vector<
   std::sort(edges.begin(), edges.end());
   edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
   edges_ = std::move(edges);
+  // Per node, its edge neighbours (CSR): the smoothness term's Laplacian.
+  adjStart_.assign(nodes_.size() + 1, 0);
+  adj_.resize(2 * edges_.size());
+  for (const auto& [j, k] : edges_) ++adjStart_[j + 1], ++adjStart_[k + 1];
+  for (std::size_t j = 0; j < nodes_.size(); ++j) adjStart_[j + 1] += adjStart_[j];
+  std::vector<int> fill(adjStart_.begin(), adjStart_.end() - 1);
+  for (const auto& [j, k] : edges_) adj_[fill[j]++] = k, adj_[fill[k]++] = j;
 }
 
 std::vector<NodeBinding> EmbeddedDeformation::bind(const std::vector<Eigen::Vector3f>& points,
@@ -306,14 +314,8 @@ DeformationFitStats EmbeddedDeformation::fit(const std::vector<Eigen::Vector3f>&
       if (weight[i] > 0) s += resid[i] * resid[i], ++c;
     return std::make_pair(c > 0 ? std::sqrt(s / c) : 0.0, c);
   };
-  // Per node, the edge neighbours (CSR) for the smoothness term's Laplacian.
-  std::vector<int> adjStart(static_cast<std::size_t>(N) + 1, 0), adj(2 * edges_.size());
-  for (const auto& [j, k] : edges_) ++adjStart[j + 1], ++adjStart[k + 1];
-  for (int j = 0; j < N; ++j) adjStart[j + 1] += adjStart[j];
-  {
-    std::vector<int> fill(adjStart.begin(), adjStart.end() - 1);
-    for (const auto& [j, k] : edges_) adj[fill[j]++] = k, adj[fill[k]++] = j;
-  }
+  const std::vector<int>& adjStart = adjStart_;
+  const std::vector<int>& adj = adj_;
   const double ls = params_.lambdaSmooth, lt = params_.lambdaTemporal;
   // The zero term per node: lambda_zero, plus lambda_skin times the node's skin share (bare
   // skin moves with the skinning; only the clothes move on the body).
@@ -406,11 +408,38 @@ DeformationFitStats EmbeddedDeformation::fit(const std::vector<Eigen::Vector3f>&
   }
   if (params_.iterations > 0) {
     pairUp();
-    stats.rmsAfterM = rms().first;
-    stats.pairs = rms().second;
+    std::tie(stats.rmsAfterM, stats.pairs) = rms();
   }
   for (const Eigen::Vector3f& t : translations_) stats.maxTranslationM = std::max<double>(stats.maxTranslationM, t.norm());
   return stats;
+}
+
+DeformationFitStats EmbeddedDeformation::fitToSurface(const CanonicalTsdf& tsdf, const std::vector<NodeBinding>& voxelBindings,
+                                                      const std::vector<Eigen::Matrix<double, 3, 4>>& warps,
+                                                      const cv::Mat& depth, const cv::Mat& depthNormals,
+                                                      const PinholeCamera& camera) {
+  if (voxelBindings.size() != static_cast<std::size_t>(tsdf.voxelCount())) {
+    throw std::invalid_argument("EmbeddedDeformation::fitToSurface: one binding per band voxel");
+  }
+  const std::vector<int> surface =
+      tsdf.surfaceVoxels(static_cast<float>(params_.surfaceBandVoxels * tsdf.params().voxelM),
+                         static_cast<float>(params_.surfaceMinWeight));
+  if (surface.empty()) return {};  // nothing fused yet: the first frame is the canonical state
+  const std::size_t n = surface.size();
+  std::vector<Eigen::Vector3f> points(n), normals(n);
+  std::vector<PointSkin> skins(n);
+  std::vector<NodeBinding> bindings(n);
+  std::vector<float> skinShare(n, 0.0f);
+  for (std::size_t k = 0; k < n; ++k) {
+    const int i = surface[k];
+    points[k] = tsdf.surfacePoint(i);
+    normals[k] = tsdf.normal(i);
+    skins[k] = tsdf.skins()[i];
+    bindings[k] = voxelBindings[i];
+    const float votes = tsdf.labelFrequency(i, 1) + tsdf.labelFrequency(i, 2) + tsdf.labelFrequency(i, 3);
+    if (votes > 0.0f) skinShare[k] = tsdf.labelFrequency(i, 3) / votes;
+  }
+  return fit(points, normals, skins, bindings, warps, depth, depthNormals, camera, &skinShare);
 }
 
 }  // namespace simulcap

@@ -62,6 +62,10 @@ struct EmbeddedDeformationParams {
   double lambdaSkin = 10.0;        ///< per node, times its points' skin share (added to lambdaZero)
   int maxCgIterations = 100;
   double cgTolerance = 1e-4;       ///< relative residual at which CG stops
+  /// fitToSurface's points: voxels within this many voxels of the zero level set with at
+  /// least this accumulated weight (about half a frame's at 2.5 m).
+  double surfaceBandVoxels = 0.5;
+  double surfaceMinWeight = 0.5;
 
   static EmbeddedDeformationParams fromConfig(const Config& config);
   /// @brief Empty when usable, else the problem naming the config key.
@@ -113,6 +117,15 @@ class EmbeddedDeformation {
                           const cv::Mat& depthNormals, const PinholeCamera& camera,
                           const std::vector<float>* skinShare = nullptr);
 
+  /// @brief fit() on the surface fused so far in @p tsdf: its voxels within
+  /// surfaceBandVoxels voxels of the zero level set with weight at least surfaceMinWeight
+  /// (CanonicalTsdf::surfacePoint, normal, skin), @p voxelBindings = bind() of the band's
+  /// voxels, each point's skin share from its label votes. Nothing fused yet: no fit
+  /// (zero stats).
+  DeformationFitStats fitToSurface(const CanonicalTsdf& tsdf, const std::vector<NodeBinding>& voxelBindings,
+                                   const std::vector<Eigen::Matrix<double, 3, 4>>& warps, const cv::Mat& depth,
+                                   const cv::Mat& depthNormals, const PinholeCamera& camera);
+
   int nodeCount() const { return static_cast<int>(nodes_.size()); }
   const Eigen::Vector3f& node(int j) const { return nodes_[j]; }
   int nodeJoint(int j) const { return nodeJoints_[j]; }
@@ -131,6 +144,7 @@ class EmbeddedDeformation {
   std::vector<Eigen::Vector3f> nodes_;
   std::vector<int> nodeJoints_;
   std::vector<std::pair<int, int>> edges_;
+  std::vector<int> adjStart_, adj_;  ///< per node its edge neighbours (CSR)
   std::vector<Eigen::Vector3f> translations_;
   // Node look-up grid (cell 2 s), CSR.
   Eigen::Vector3f gridLo_;

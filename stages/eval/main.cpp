@@ -266,12 +266,13 @@ StageCommand fuseCommand() {
             const FrameRange range = *seq.turnaround();
 
             const SurfaceSamples fused = sampleSurface(surface, 200000, 1);
-            const std::vector<float> acc = PointToMesh(outer).distances(fused.points);
+            const PointToMesh toOuter(outer), toSurface(surface);  // built once: outer.ply's tree takes seconds
+            const std::vector<float> acc = toOuter.distances(fused.points);
             std::vector<double> accMm(acc.begin(), acc.end());
             for (double& d : accMm) d *= 1e3;
 
             const SurfaceSamples truth = sampleSurface(outer, 100000, 2);
-            const std::vector<float> near = PointToMesh(surface).distances(truth.points);
+            const std::vector<float> near = toSurface.distances(truth.points);
             std::vector<int> seen(truth.points.size(), 0);
             const JointPositions rest = bodyRestJoints(body);
             const PinholeCamera& k = seq.camera().intrinsics;
@@ -342,8 +343,8 @@ StageCommand fuseCommand() {
             MeshPreviewOptions view;
             view.views = 4;
             TriMesh shownSurface = surface, shownOuter = outer;
-            shownSurface.colors = valueColors(PointToMesh(outer).distances(surface.vertices), 0.0f, 0.02f);
-            shownOuter.colors = valueColors(PointToMesh(surface).distances(outer.vertices), 0.0f, 0.02f);
+            shownSurface.colors = valueColors(toOuter.distances(surface.vertices), 0.0f, 0.02f);
+            shownOuter.colors = valueColors(toSurface.distances(outer.vertices), 0.0f, 0.02f);
             const cv::Mat accuracyPng = renderMeshPreview({&shownSurface}, view);
             const cv::Mat missedPng = renderMeshPreview({&shownOuter}, view);
             out.write("accuracy.png", [&](const fs::path& t) { writePng(t, accuracyPng); });

@@ -132,12 +132,13 @@ int main(int argc, char** argv) {
     const TriMesh canonicalBody =
         transformMesh(posedBodyMesh(model, turn.front(), Eigen::VectorXd()), world.worldToMain.cast<float>());
     const auto t0 = std::chrono::steady_clock::now();
-    CanonicalTsdf tsdf(canonicalBody, pointSkinsOf(model), params);
+    const std::vector<PointSkin> bodySkin = pointSkinsOf(model);
+    CanonicalTsdf tsdf(canonicalBody, bodySkin, params);
     // The non-rigid refinement: nodes on the canonical body, every band voxel bound once.
     std::optional<EmbeddedDeformation> deform;
     std::vector<NodeBinding> voxelBindings;
     if (deformParams.enabled) {
-      deform.emplace(canonicalBody, pointSkinsOf(model), deformParams);
+      deform.emplace(canonicalBody, bodySkin, deformParams);
       voxelBindings = deform->bind(tsdf.centres(), tsdf.skins());
       logInfo("fuse: " + std::to_string(deform->nodeCount()) + " deformation nodes, " +
               std::to_string(deform->edges().size()) + " edges");
@@ -209,25 +210,7 @@ int main(int argc, char** argv) {
         std::vector<Eigen::Vector3f> displacement;
         DeformationFitStats fit;
         if (deform) {
-          // Fitted to the surface fused so far (none at the first frame: its cloth is the
-          // canonical state, translations 0).
-          const std::vector<int> surface = tsdf.surfaceVoxels(0.5f * static_cast<float>(params.voxelM), 0.5f);
-          std::vector<Eigen::Vector3f> points(surface.size()), pointNormals(surface.size());
-          std::vector<PointSkin> skins(surface.size());
-          std::vector<NodeBinding> bindings(surface.size());
-          std::vector<float> skinShare(surface.size(), 0.0f);
-          for (std::size_t k = 0; k < surface.size(); ++k) {
-            const float votes = tsdf.labelFrequency(surface[k], 1) + tsdf.labelFrequency(surface[k], 2) +
-                                tsdf.labelFrequency(surface[k], 3);
-            if (votes > 0.0f) skinShare[k] = tsdf.labelFrequency(surface[k], 3) / votes;
-            points[k] = tsdf.surfacePoint(surface[k]);
-            pointNormals[k] = tsdf.normal(surface[k]);
-            skins[k] = tsdf.skins()[surface[k]];
-            bindings[k] = voxelBindings[surface[k]];
-          }
-          if (!surface.empty()) {
-            fit = deform->fit(points, pointNormals, skins, bindings, warps, filtered, depthNormals, camera, &skinShare);
-          }
+          fit = deform->fitToSurface(tsdf, voxelBindings, warps, filtered, depthNormals, camera);
           displacement = deform->displacements(voxelBindings);
         }
         const auto a3 = std::chrono::steady_clock::now();
@@ -264,11 +247,12 @@ int main(int argc, char** argv) {
     const openvdb::FloatGrid::Ptr distance = tsdf.distanceGrid();
     const std::array<openvdb::FloatGrid::Ptr, 3> labels = {tsdf.labelGrid(1), tsdf.labelGrid(2), tsdf.labelGrid(3)};
     const TriMesh levelSet = labelledLevelSet(*distance, labels);
-    const TriMesh surface = config.get<bool>("fuse.observed_surface_only") ? observedPart(levelSet, *tsdf.weightGrid()) : levelSet;
+    const openvdb::FloatGrid::Ptr weight = tsdf.weightGrid();
+    const TriMesh surface = config.get<bool>("fuse.observed_surface_only") ? observedPart(levelSet, *weight) : levelSet;
     openvdb::MetaMap meta;
     meta.insertMeta("first_frame", openvdb::Int32Metadata(range.first));
     meta.insertMeta("frame", openvdb::StringMetadata("canonical: main camera at the first turn-around frame"));
-    out.write("tsdf.vdb", [&](const fs::path& t) { writeVdb(t, {distance, tsdf.weightGrid()}, meta); });
+    out.write("tsdf.vdb", [&](const fs::path& t) { writeVdb(t, {distance, weight}, meta); });
     out.write("parsing.vdb", [&](const fs::path& t) {
       writeVdb(t, {labels[0], labels[1], labels[2], tsdf.colorGrid()}, meta);
     });

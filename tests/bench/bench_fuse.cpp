@@ -66,26 +66,18 @@ void BM_FuseFrame_Deformation(benchmark::State& state) {
   tsdf.integrate(scene.warps, scene.depth, test::kinectCamera(), cv::Mat(), scene.labels, scene.color);
   const EmbeddedDeformation start(scene.body, scene.skin, EmbeddedDeformationParams{});
   const std::vector<NodeBinding> voxelBindings = start.bind(tsdf.centres(), tsdf.skins());
-  const std::vector<int> surface = tsdf.surfaceVoxels(0.0025f, 0.5f);
-  std::vector<Eigen::Vector3f> points, normals;
-  std::vector<PointSkin> skins;
-  std::vector<NodeBinding> bindings;
-  for (int i : surface) {
-    points.push_back(tsdf.surfacePoint(i)), normals.push_back(tsdf.normal(i));
-    skins.push_back(tsdf.skins()[i]), bindings.push_back(voxelBindings[i]);
-  }
   const DepthParams dp;
   const cv::Mat filtered = bilateralFilterDepth(scene.depth, dp);
   const cv::Mat depthNormals = normalMap(filtered, test::kinectCamera(), dp);
-  int pairs = 0;
+  DeformationFitStats fit;
   for (auto _ : state) {
     EmbeddedDeformation deform = start;
-    pairs = deform.fit(points, normals, skins, bindings, scene.warps, filtered, depthNormals, test::kinectCamera()).pairs;
+    fit = deform.fitToSurface(tsdf, voxelBindings, scene.warps, filtered, depthNormals, test::kinectCamera());
     benchmark::DoNotOptimize(deform.displacements(voxelBindings).data());
   }
   state.counters["nodes"] = start.nodeCount();
-  state.counters["surface_points"] = static_cast<double>(points.size());
-  state.counters["pairs"] = pairs;
+  state.counters["surface_points"] = fit.points;
+  state.counters["pairs"] = fit.pairs;
 }
 BENCHMARK(BM_FuseFrame_Deformation)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
