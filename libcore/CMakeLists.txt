@@ -49,9 +49,11 @@ simulcap_module(simulcap_io SOURCES ${IO_SRC}
 target_include_directories(simulcap_io SYSTEM PRIVATE ${SIMULCAP_STB_INCLUDE_DIR})
 
 simulcap_glob(VOLUME_SRC volume)
+# FuseStage.cpp (the run of stage fuse, shared by simulcap-fuse and simulcap-oracle fuse)
+# reads sequences and writes an artifact: stage, io and render are its private deps.
 simulcap_module(simulcap_volume SOURCES ${VOLUME_SRC}
-  PUBLIC_DEPS simulcap_base simulcap_mesh simulcap_camera simulcap_body OpenVDB::openvdb opencv_core
-  PRIVATE_DEPS simulcap_image opencv_imgproc TBB::tbb)
+  PUBLIC_DEPS simulcap_base simulcap_mesh simulcap_camera simulcap_body simulcap_scene OpenVDB::openvdb opencv_core
+  PRIVATE_DEPS simulcap_image simulcap_stage simulcap_io simulcap_render opencv_imgproc TBB::tbb)
 
 simulcap_glob(BODY_SRC body)
 simulcap_module(simulcap_body SOURCES ${BODY_SRC}

@@ -48,8 +48,12 @@ TRACK_BODY_ARGS ?=
 PARSE ?= $(BIN)/simulcap-parse
 PARSE_ARGS ?=
 # fuse (part 1): the canonical TSDF and parsing volume from the poses of RUN/track-body
-# (TRACK_BODY="$(BIN)/simulcap-oracle track-body" for the true ones) and parse's labels.
+# (FUSE_INPUTS) and parse's labels. The swap FUSE="$(BIN)/simulcap-oracle fuse" FUSE_INPUTS=
+# fuses with the true poses, body and floor from gt/ (the ablation "fusion with true
+# poses"; TRACK_BODY="$(BIN)/simulcap-oracle track-body" gives the same volumes).
 FUSE ?= $(BIN)/simulcap-fuse
+FUSE_INPUTS ?= --floor $(RUN)/track-body/floor.json --poses $(RUN)/track-body/poses.json \
+               --body $(RUN)/track-body/body.body
 FUSE_ARGS ?=
 EVAL ?= $(BIN)/simulcap-eval
 
@@ -121,10 +125,10 @@ $(RUN)/track-body/stage.json: $(SEQ_FILES) $(CONFIG) $(RUN)/.flags $(firstword $
 
 fuse: $(RUN)/fuse/stage.json
 
-$(RUN)/fuse/stage.json: $(RUN)/parse/stage.json $(RUN)/track-body/stage.json $(RUN)/.flags $(firstword $(FUSE))
-	$(FUSE) $(SEQ) --parse $(RUN)/parse --floor $(RUN)/track-body/floor.json \
-	  --poses $(RUN)/track-body/poses.json --body $(RUN)/track-body/body.body \
-	  --output $(RUN)/fuse $(FUSE_ARGS) $(COMMON)
+# (track-body is a prerequisite only while FUSE_INPUTS names its files.)
+$(RUN)/fuse/stage.json: $(RUN)/parse/stage.json $(if $(strip $(FUSE_INPUTS)),$(RUN)/track-body/stage.json) \
+                        $(RUN)/.flags $(firstword $(FUSE))
+	$(FUSE) $(SEQ) --parse $(RUN)/parse $(FUSE_INPUTS) --output $(RUN)/fuse $(FUSE_ARGS) $(COMMON)
 
 clean:
 	rm -rf $(RUN)

@@ -24,6 +24,7 @@
 #include "eval/Visibility.h"
 #include "io/PlyIO.h"
 #include "volume/BodyWarp.h"
+#include "volume/ClothMotion.h"
 #include "eval/TrackingMetrics.h"
 #include "io/JointTrack.h"
 #include "io/PngIO.h"
@@ -240,7 +241,10 @@ StageCommand fuseCommand() {
       "approximation for limbs that move). Both also by tenths of the envelope's height "
       "(by_height, band 0 at the top). Previews: accuracy.png (surface.ply coloured by its "
       "distance to outer.ply) and completeness.png (outer.ply by its distance to surface.ply), "
-      "0 blue to 2 cm red, four views.";
+      "0 blue to 2 cm red, four views. With gt/mesh/, cloth_motion: per garment how far the true "
+      "cloth moves off its first turn-around frame carried by the skinning (the part of the "
+      "back, first seen later, that any skinning-warped fusion can place within 1 cm of the "
+      "first frame's cloth).";
   spec.positional("RUN", "the run folder (RUN/fuse is evaluated)");
   spec.positional("SEQ", "the sequence with its ground truth");
   return {spec, [](StageContext& ctx) {
@@ -332,11 +336,53 @@ StageCommand fuseCommand() {
               bands.push_back(band);
             }
             report["by_height"] = bands;
+            // The ceiling the warp model leaves (gt/mesh/ present): how far the true garments
+            // move off their first frame's state carried by the skinning.
+            if (fs::is_directory(seqDir / "gt/mesh")) {
+              const TriMesh body0 = readPly(seqDir / "gt/mesh" / frameFileName(range.first, "") / "body.ply");
+              const std::vector<PointSkin> bodySkins = pointSkinsOf(body);
+              if (bodySkins.size() != body0.vertices.size()) {
+                throw InputError(seqDir / "gt/mesh" / frameFileName(range.first, "") / "body.ply",
+                                 "has another vertex count than gt/body/model.body");
+              }
+              std::vector<std::vector<Eigen::Matrix<double, 3, 4>>> warps;
+              for (int f = range.first; f < range.end; ++f)
+                warps.push_back(relativeJointTransforms(rest, poses.frames[range.first], poses.frames[f], worldToMain));
+              OrderedJson motion;
+              for (const char* garment : {"upper", "lower"}) {
+                std::vector<TriMesh> frames;
+                for (int f = range.first; f < range.end; ++f)
+                  frames.push_back(readPly(seqDir / "gt/mesh" / frameFileName(f, "") / (std::string(garment) + ".ply")));
+                if (frames.front().vertices.empty()) continue;  // no such garment
+                const ClothMotionStats m = measureClothMotion(frames, body0, bodySkins, warps, 0.01, 70.0);
+                OrderedJson g;
+                g["vertices"] = m.vertices;
+                g["seen_at_first_frame"] = m.seenFirst;
+                g["seen_later_only"] = m.seenLater;
+                g["later_within_1cm_at_first_view"] = m.laterFirstViewWithin;
+                g["later_within_1cm_at_best_view"] = m.laterBestViewWithin;
+                g["median_offset_mm"] = quantile(m.medianMm, 0.5);
+                g["max_frame_median_offset_mm"] = *std::max_element(m.medianMm.begin(), m.medianMm.end());
+                g["max_frame_p90_offset_mm"] = *std::max_element(m.p90Mm.begin(), m.p90Mm.end());
+                motion[garment] = g;
+                std::printf("fuse: %s cloth moves off the skinning by a median %.1f mm (frame medians up to %.1f mm); of its "
+                            "vertices first seen after frame %d, %.0f %% lie within 1 cm of the skinned first frame at their first view\n",
+                            garment, g["median_offset_mm"].get<double>(), g["max_frame_median_offset_mm"].get<double>(),
+                            range.first, 100.0 * m.laterFirstViewWithin);
+              }
+              report["cloth_motion"] = motion;
+            }
             report["definitions"] =
                 "accuracy_mm: surface.ply samples to gt/canonical/outer.ply; completeness: outer.ply samples "
                 "within 1 cm of surface.ply among those seen at incidence under 70 degrees in at least 3 "
                 "turn-around frames (the envelope moved rigidly with the true pelvis); observable_share: that "
-                "subset's share of the samples";
+                "subset's share of the samples; cloth_motion (gt/mesh/ present): per garment, each vertex of the "
+                "first turn-around frame carried to each later frame by the skinning of its nearest body vertex, "
+                "against the true cloth there, offset along the live normal, among the vertices facing the camera "
+                "at incidence under 70 degrees: the median over frames of each frame's median, the largest frame "
+                "median and 90th percentile, and of the vertices hidden at the first frame the share within 1 cm "
+                "at their first and at their best view (what skinning-warped fusion can place where the first "
+                "frame's cloth was)";
             out.writeJson("report.json", report);
             // Previews: the fused surface coloured by its distance to outer.ply, and outer.ply
             // by its distance to the fused surface (what fusion missed), 0 (blue) to 2 cm (red).

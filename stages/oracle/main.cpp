@@ -18,6 +18,7 @@
 #include "scene/WorldFrame.h"
 #include "stage/Stage.h"
 #include "track/TrackingLoop.h"
+#include "volume/FuseStage.h"
 
 using namespace simulcap;
 
@@ -131,9 +132,48 @@ StageCommand trackBodyCommand() {
           }};
 }
 
+
+StageCommand fuseCommand() {
+  CommandSpec spec;
+  spec.name = "fuse";
+  spec.summary = "the fuse artifact from the true poses, body and floor (gt/)";
+  spec.description =
+      "Runs the fusion of simulcap-fuse with the inputs the tracker would give taken from "
+      "the ground truth: the turn-around frames of gt/body/poses.json, the body "
+      "gt/body/model.body and the floor of gt/body/info.json's world_to_main (the ablation "
+      "\"fusion with true poses\", and the fuse stage measured on its own). The labels "
+      "come from --parse (simulcap-parse's or simulcap-oracle parse's). Writes what "
+      "simulcap-fuse writes, with the same config sections.";
+  spec.configSections = {"depth", "person", "fuse"};
+  spec.positional("SEQ", "the sequence with its ground truth");
+  spec.option("parse", "DIR", "the parse artifact (labels/%06d.png)");
+  return {spec, [](StageContext& ctx) {
+            const fs::path seqDir = ctx.args().positional(0);
+            if (!ctx.args().given("parse")) throw UsageError("--parse is required");
+            const RgbdSequence seq = RgbdSequence::open(seqDir);
+            if (!seq.turnaround()) throw InputError(seqDir / "sequence.json", "no turn-around range");
+            const FrameRange range = *seq.turnaround();
+            const fs::path gtPoses = seqDir / "gt/body/poses.json", gtBody = seqDir / "gt/body/model.body";
+            const fs::path gtInfo = seqDir / "gt/body/info.json";
+            FuseStageInputs in;
+            in.parseDir = ctx.args().value("parse");
+            in.model = readBodyModel(gtBody);
+            const PoseSequence all = readPoseSequence(gtPoses);
+            requirePosesMatchBody(all, bodyRestJoints(in.model), gtPoses, gtBody);
+            if (all.firstFrame != 0 || static_cast<int>(all.frames.size()) != seq.frameCount()) {
+              throw InputError(gtPoses, "must cover the whole sequence (" + std::to_string(seq.frameCount()) + " frames)");
+            }
+            in.world = gtWorldFrame(gtInfo, range.first);
+            in.turnPoses.assign(all.frames.begin() + range.first, all.frames.begin() + range.end);
+            in.provenance = {{"poses", gtPoses}, {"body", gtBody}, {"floor", gtInfo}};
+            checkFuseInputs(seq, in, gtPoses);
+            runFuseStage(ctx, seq, seqDir, in);
+          }};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   return runStageCommands(argc, argv, "oracle", "write a stage's artifact from the ground truth",
-                          {trackBodyCommand(), parseCommand()});
+                          {trackBodyCommand(), parseCommand(), fuseCommand()});
 }

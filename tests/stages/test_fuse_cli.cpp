@@ -1,7 +1,8 @@
 // simulcap-fuse (part 1) on the shared tiny sequence with the ground-truth poses (the
 // track-body oracle) and parse's labels: the artifact's files, a closed surface near the
 // camera where the person stands, identical files after a kill, and bad input (missing or
-// mis-sized labels, a wrong body, poses of another body, a frame without valid depth).
+// mis-sized labels, a wrong body, poses of another body, a frame without valid depth);
+// simulcap-oracle fuse writes the same files from gt/ alone.
 #include <gtest/gtest.h>
 
 #include <opencv2/imgcodecs.hpp>
@@ -51,6 +52,16 @@ TEST_F(FuseCli, FusesTheTurnAroundAndResumesToTheSameFiles) {
   for (const char* f : {"tsdf.vdb", "parsing.vdb", "surface.ply"}) {
     EXPECT_TRUE(readAll(tmp_ / "a" / f) == readAll(tmp_ / "b" / f)) << f;
   }
+  // simulcap-oracle fuse takes the same poses, body and floor from gt/ itself.
+  const RunResult o = run("oracle", {"fuse", seq_.string(), "--parse", (tmp_ / "run/parse").string(), "--output",
+                                     (tmp_ / "c").string(), "--quiet"});
+  ASSERT_EQ(o.code, 0) << o.err;
+  for (const char* f : {"tsdf.vdb", "parsing.vdb", "surface.ply"}) {
+    EXPECT_TRUE(readAll(tmp_ / "a" / f) == readAll(tmp_ / "c" / f)) << f;
+  }
+  EXPECT_BAD_INPUT(run("oracle", {"fuse", seq_.string(), "--parse", (tmp_ / "nowhere").string(), "--output",
+                                  (tmp_ / "d").string(), "--quiet"}),
+                   "labels", "missing");
 }
 
 TEST_F(FuseCli, BadInputExitsTwoNamingTheFileAndWritesNothing) {
