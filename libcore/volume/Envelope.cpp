@@ -52,11 +52,11 @@ TriMesh dressedEnvelope(const TriMesh& body, const std::vector<const TriMesh*>& 
   return levelSetMesh(*solid);
 }
 
-TriMesh levelSetMesh(const openvdb::FloatGrid& grid) {
+TriMesh levelSetMesh(const openvdb::FloatGrid& grid, double adaptivity) {
   std::vector<openvdb::Vec3s> points;
   std::vector<openvdb::Vec3I> triangles;
   std::vector<openvdb::Vec4I> quads;
-  openvdb::tools::volumeToMesh(grid, points, triangles, quads, 0.0, 0.0, true);
+  openvdb::tools::volumeToMesh(grid, points, triangles, quads, 0.0, adaptivity, true);
   TriMesh m;
   for (const auto& p : points) m.vertices.emplace_back(p.x(), p.y(), p.z());
   for (const auto& t : triangles) m.faces.emplace_back(t[0], t[1], t[2]);

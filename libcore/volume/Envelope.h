@@ -13,8 +13,9 @@
 namespace simulcap {
 
 /// @brief The zero level set of @p grid as a triangle mesh (OpenVDB volumeToMesh, quads
-/// split), oriented counter-clockwise from outside (by its signed volume).
-TriMesh levelSetMesh(const openvdb::FloatGrid& grid);
+/// split, @p adaptivity 0 = uniform to 1 = fewest faces on flat parts), oriented
+/// counter-clockwise from outside (by its signed volume).
+TriMesh levelSetMesh(const openvdb::FloatGrid& grid, double adaptivity = 0.0);
 
 /// @brief The envelope of closed @p body and open @p garments (each thickened to
 /// @p thicknessM, centred on the sheet), at voxel @p voxelM: OpenVDB meshToLevelSet,
