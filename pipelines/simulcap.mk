@@ -19,7 +19,8 @@
 #
 # Stages so far: inspect (validation report + contact sheet), for synthetic sequences a
 # preview of the ground-truth canonical avatar, parse (garment labels), track-body (first
-# form) and fuse (part 1: the canonical volumes from track-body's poses). Each later stage adds a rule
+# form), fuse (part 1: the canonical volumes from track-body's poses) and mesh (Poisson and
+# remeshing). Each later stage adds a rule
 # of the same shape: RUN/<stage>/stage.json depends on the previous artifacts, the stage's
 # executable and RUN/.flags.
 
@@ -55,6 +56,11 @@ FUSE ?= $(BIN)/simulcap-fuse
 FUSE_INPUTS ?= --floor $(RUN)/track-body/floor.json --poses $(RUN)/track-body/poses.json \
                --body $(RUN)/track-body/body.body
 FUSE_ARGS ?=
+# mesh: the fused surface closed (Poisson) and remeshed to 2 cm (a swap takes the same
+# arguments, e.g. MESH="$(BIN)/simulcap-oracle mesh $(SEQ)": gt/canonical/outer.ply, the
+# true envelope, as dressed.ply).
+MESH ?= $(BIN)/simulcap-mesh
+MESH_ARGS ?=
 EVAL ?= $(BIN)/simulcap-eval
 
 COMMON := $(foreach c,$(CONFIG),--config $(c)) $(foreach s,$(SET),--set $(s)) \
@@ -64,7 +70,7 @@ COMMON := $(foreach c,$(CONFIG),--config $(c)) $(foreach s,$(SET),--set $(s)) \
 SEQ_FILES := $(SEQ)/camera.json $(wildcard $(SEQ)/sequence.json $(SEQ)/timestamps.txt \
              $(SEQ)/depth/*.png $(SEQ)/color/*.png)
 
-.PHONY: all inspect canonical capture parse track-body fuse evaluate clean
+.PHONY: all inspect canonical capture parse track-body fuse mesh evaluate clean
 .DELETE_ON_ERROR:
 
 # canonical: a picture of the ground-truth canonical avatar (synthetic sequences only).
@@ -73,12 +79,15 @@ all: inspect $(if $(CANONICAL),canonical)
 
 # capture: the capture stages, for a sequence of a person (a turn-around, then a
 # performance); `all` stays the checks and previews any sequence has.
-capture: parse track-body fuse
+capture: parse track-body fuse mesh
 
 # evaluate: every capture artifact against the ground truth (synthetic sequences), into
 # RUN/eval/<stage>/report.json.
 evaluate: $(RUN)/eval/parse/stage.json $(RUN)/eval/track-body/stage.json \
-          $(if $(wildcard $(SEQ)/gt/canonical/outer.ply),$(RUN)/eval/fuse/stage.json)
+          $(if $(wildcard $(SEQ)/gt/canonical/outer.ply),$(RUN)/eval/fuse/stage.json $(RUN)/eval/mesh/stage.json)
+
+$(RUN)/eval/mesh/stage.json: $(RUN)/mesh/stage.json $(firstword $(EVAL))
+	$(EVAL) mesh $(RUN) $(SEQ) --output $(RUN)/eval/mesh $(COMMON)
 
 $(RUN)/eval/fuse/stage.json: $(RUN)/fuse/stage.json $(firstword $(EVAL))
 	$(EVAL) fuse $(RUN) $(SEQ) --output $(RUN)/eval/fuse $(COMMON)
@@ -129,6 +138,11 @@ fuse: $(RUN)/fuse/stage.json
 $(RUN)/fuse/stage.json: $(RUN)/parse/stage.json $(if $(strip $(FUSE_INPUTS)),$(RUN)/track-body/stage.json) \
                         $(RUN)/.flags $(firstword $(FUSE))
 	$(FUSE) $(SEQ) --parse $(RUN)/parse $(FUSE_INPUTS) --output $(RUN)/fuse $(FUSE_ARGS) $(COMMON)
+
+mesh: $(RUN)/mesh/stage.json
+
+$(RUN)/mesh/stage.json: $(RUN)/fuse/stage.json $(RUN)/.flags $(firstword $(MESH))
+	$(MESH) --fuse $(RUN)/fuse --output $(RUN)/mesh $(MESH_ARGS) $(COMMON)
 
 clean:
 	rm -rf $(RUN)

@@ -43,6 +43,8 @@ demo: done.
   garment labels     $RUN/parse/ (labels/, colors.json, prior.png, sheet.png)
   body tracking      $RUN/track-body/ (poses.json, joints.json, frames.csv, preview_*.png)
   canonical volumes  $RUN/fuse/ (tsdf.vdb, parsing.vdb, surface.ply, surface.png, slices.png)
+  closed surface     $RUN/mesh/ (dressed.ply, dressed.png, report.json: checks, genus, timings)
   evaluations        $RUN/eval/parse/report.json (label IoU), $RUN/eval/track-body/report.json (MPJPE, front share, lost frames),
-                     $RUN/eval/fuse/report.json (surface accuracy and completeness)
+                     $RUN/eval/fuse/report.json (surface accuracy and completeness),
+                     $RUN/eval/mesh/report.json (closed surface accuracy, leg separation)
 TXT

@@ -22,6 +22,8 @@
 #include "eval/PointToMesh.h"
 #include "eval/SurfaceSampling.h"
 #include "eval/Visibility.h"
+#include "mesh/MeshSection.h"
+#include "mesh/Remesh.h"
 #include "io/PlyIO.h"
 #include "volume/BodyWarp.h"
 #include "volume/ClothMotion.h"
@@ -226,6 +228,47 @@ double quantile(std::vector<double> v, double p) {
   return v[std::min(v.size() - 1, static_cast<std::size_t>(p * v.size()))];
 }
 
+/// @brief gt/body/info.json's world_to_main.
+Eigen::Matrix4d gtWorldToMain(const fs::path& seqDir) {
+  const fs::path file = seqDir / "gt/body/info.json";
+  const std::vector<double> T = jsonField<std::vector<double>>(readJsonFile(file), "world_to_main", file);
+  if (T.size() != 16) throw InputError(file, "\"world_to_main\" must hold 16 numbers");
+  Eigen::Matrix4d worldToMain;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) worldToMain(r, c) = T[4 * r + c];
+  return worldToMain;
+}
+
+/// @brief For each sample of the canonical @p mesh: in how many turn-around frames it is
+/// visible at incidence under 70 degrees, the mesh moved rigidly with the true pelvis
+/// (an approximation for limbs that move).
+std::vector<int> turnaroundViews(const TriMesh& mesh, const SurfaceSamples& samples, const RgbdSequence& seq,
+                                 const BodyModel& body, const PoseSequence& poses, const Eigen::Matrix4d& worldToMain,
+                                 const std::string& what) {
+  const FrameRange range = *seq.turnaround();
+  std::vector<int> seen(samples.points.size(), 0);
+  const JointPositions rest = bodyRestJoints(body);
+  const PinholeCamera& k = seq.camera().intrinsics;
+  Progress progress(what, range.size());
+  for (int f = range.first; f < range.end; ++f) {
+    const auto warps = relativeJointTransforms(rest, poses.frames[range.first], poses.frames[f], worldToMain);
+    Eigen::Matrix4f M = Eigen::Matrix4f::Identity();
+    M.topRows<3>() = warps[0].cast<float>();  // the pelvis
+    const TriMesh moved = transformMesh(mesh, M);
+    std::vector<Vec3f> points(samples.points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) points[i] = M.topLeftCorner<3, 3>() * samples.points[i] + M.topRightCorner<3, 1>();
+    const std::vector<std::uint8_t> visible = visiblePoints(k, {&moved}, points, Eigen::Matrix4f::Identity());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      if (!visible[i]) continue;
+      const Vec3i& face = moved.faces[samples.faces[i]];
+      const Vec3f n = (moved.vertices[face[1]] - moved.vertices[face[0]]).cross(moved.vertices[face[2]] - moved.vertices[face[0]]).normalized();
+      if (n.dot(-points[i].normalized()) > std::cos(70.0 * M_PI / 180.0)) ++seen[i];
+    }
+    progress.tick();
+  }
+  return seen;
+}
+
 StageCommand fuseCommand() {
   CommandSpec spec;
   spec.name = "fuse";
@@ -260,12 +303,7 @@ StageCommand fuseCommand() {
             if (surface.faces.empty()) throw InputError(art / "surface.ply", "no faces");
             const BodyModel body = readBodyModel(seqDir / "gt/body/model.body");
             const PoseSequence poses = readPoseSequence(seqDir / "gt/body/poses.json");
-            const OrderedJson info = readJsonFile(seqDir / "gt/body/info.json");
-            const std::vector<double> T = jsonField<std::vector<double>>(info, "world_to_main", seqDir / "gt/body/info.json");
-            if (T.size() != 16) throw InputError(seqDir / "gt/body/info.json", "\"world_to_main\" must hold 16 numbers");
-            Eigen::Matrix4d worldToMain;
-            for (int r = 0; r < 4; ++r)
-              for (int c = 0; c < 4; ++c) worldToMain(r, c) = T[4 * r + c];
+            const Eigen::Matrix4d worldToMain = gtWorldToMain(seqDir);
             StageOutput& out = ctx.openOutput({{"run", art}, {"sequence", seqDir}});
             const FrameRange range = *seq.turnaround();
 
@@ -277,27 +315,8 @@ StageCommand fuseCommand() {
 
             const SurfaceSamples truth = sampleSurface(outer, 100000, 2);
             const std::vector<float> near = toSurface.distances(truth.points);
-            std::vector<int> seen(truth.points.size(), 0);
+            const std::vector<int> seen = turnaroundViews(outer, truth, seq, body, poses, worldToMain, "eval fuse");
             const JointPositions rest = bodyRestJoints(body);
-            const PinholeCamera& k = seq.camera().intrinsics;
-            Progress progress("eval fuse", range.size());
-            for (int f = range.first; f < range.end; ++f) {
-              const auto warps = relativeJointTransforms(rest, poses.frames[range.first],
-                                                         poses.frames[f], worldToMain);
-              Eigen::Matrix4f M = Eigen::Matrix4f::Identity();
-              M.topRows<3>() = warps[0].cast<float>();  // the pelvis
-              const TriMesh moved = transformMesh(outer, M);
-              std::vector<Vec3f> points(truth.points.size());
-              for (std::size_t i = 0; i < points.size(); ++i) points[i] = M.topLeftCorner<3, 3>() * truth.points[i] + M.topRightCorner<3, 1>();
-              const std::vector<std::uint8_t> visible = visiblePoints(k, {&moved}, points, Eigen::Matrix4f::Identity());
-              for (std::size_t i = 0; i < points.size(); ++i) {
-                if (!visible[i]) continue;
-                const Vec3i& face = moved.faces[truth.faces[i]];
-                const Vec3f n = (moved.vertices[face[1]] - moved.vertices[face[0]]).cross(moved.vertices[face[2]] - moved.vertices[face[0]]).normalized();
-                if (n.dot(-points[i].normalized()) > std::cos(70.0 * M_PI / 180.0)) ++seen[i];
-              }
-              progress.tick();
-            }
             int observable = 0, complete = 0;
             // By tenths of the envelope's height (canonical y points down: band 0 holds the head).
             float top = std::numeric_limits<float>::max(), bottom = -top;
@@ -401,6 +420,150 @@ StageCommand fuseCommand() {
           }};
 }
 
+StageCommand meshCommand() {
+  CommandSpec spec;
+  spec.name = "mesh";
+  spec.summary = "accuracy, checks and leg separation of a mesh artifact";
+  spec.description =
+      "Reads RUN/mesh/dressed.ply and the sequence's gt/canonical/outer.ply. The checks of "
+      "dressed.ply (closed, 2-manifold, one component, self-intersection, genus, edges within "
+      "2 cm +- 30 %). Accuracy: 100k area samples of dressed.ply to outer.ply, over the samples "
+      "seen at incidence under 70 degrees in at least 3 turn-around frames (as simulcap-eval "
+      "fuse's completeness: the mesh moved rigidly with the true pelvis) and over all; the other "
+      "way, 100k samples of outer.ply to dressed.ply over its seen part. Leg separation: the "
+      "crotch is the highest section of outer.ply below the true pelvis joint (first turn-"
+      "around frame) that cuts two closed loops within 25 cm of the pelvis's vertical (the legs; "
+      "the hands hang farther out), in 5 mm steps; the section of dressed.ply 5 cm below it "
+      "must cut two such loops. Preview accuracy.png: dressed.ply coloured by its distance "
+      "to outer.ply, 0 blue to 2 cm red.";
+  spec.positional("RUN", "the run folder (RUN/mesh is evaluated)");
+  spec.positional("SEQ", "the sequence with its ground truth");
+  return {spec, [](StageContext& ctx) {
+            const fs::path run = ctx.args().positional(0), seqDir = ctx.args().positional(1);
+            const fs::path art = run / "mesh";
+            const RgbdSequence seq = RgbdSequence::open(seqDir);
+            const fs::path outerFile = seqDir / "gt/canonical/outer.ply";
+            if (!fs::is_regular_file(outerFile)) {
+              throw InputError(outerFile, "missing (a sequence from an older generator: generate it again)");
+            }
+            if (!seq.turnaround()) throw InputError(seqDir / "sequence.json", "no turn-around range");
+            const TriMesh dressed = readPly(art / "dressed.ply"), outer = readPly(outerFile);
+            if (dressed.faces.empty()) throw InputError(art / "dressed.ply", "no faces");
+            const BodyModel body = readBodyModel(seqDir / "gt/body/model.body");
+            const PoseSequence poses = readPoseSequence(seqDir / "gt/body/poses.json");
+            const Eigen::Matrix4d worldToMain = gtWorldToMain(seqDir);
+            const JointTrack joints = readJointTrack(seqDir / "gt/joints.json", seq.frameCount());
+            const FrameRange range = *seq.turnaround();
+            if (range.first < joints.firstFrame || range.first >= joints.firstFrame + static_cast<int>(joints.frames.size()))
+              throw InputError(seqDir / "gt/joints.json", "does not cover the first turn-around frame");
+            StageOutput& out = ctx.openOutput({{"run", art}, {"sequence", seqDir}});
+            const MeshReport checks = meshReport(dressed, 0.02, 0.3, true);
+
+            const SurfaceSamples mine = sampleSurface(dressed, 100000, 1), truth = sampleSurface(outer, 100000, 2);
+            const PointToMesh toOuter(outer), toDressed(dressed);
+            const std::vector<float> d2o = toOuter.distances(mine.points), o2d = toDressed.distances(truth.points);
+            const std::vector<int> mineSeen = turnaroundViews(dressed, mine, seq, body, poses, worldToMain, "eval mesh (dressed)");
+            const std::vector<int> truthSeen = turnaroundViews(outer, truth, seq, body, poses, worldToMain, "eval mesh (outer)");
+            std::vector<double> seenMm, allMm, backMm;
+            for (std::size_t i = 0; i < d2o.size(); ++i) {
+              allMm.push_back(1e3 * d2o[i]);
+              if (mineSeen[i] >= 3) seenMm.push_back(1e3 * d2o[i]);
+            }
+            for (std::size_t i = 0; i < o2d.size(); ++i)
+              if (truthSeen[i] >= 3) backMm.push_back(1e3 * o2d[i]);
+
+            // Leg separation (canonical camera y points down).
+            const Eigen::Vector3d pelvis = joints.frames[range.first - joints.firstFrame][0];
+            // Outermost closed loops near the pelvis's vertical: outer.ply's clothes leave
+            // nested loops (the shell's inner faces, the body in the gap).
+            auto inside = [](const Vec3f& q, const std::vector<Vec3f>& poly) {  // x-z parity
+              bool in = false;
+              for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+                if ((poly[i].z() > q.z()) != (poly[j].z() > q.z()) &&
+                    q.x() < (poly[j].x() - poly[i].x()) * (q.z() - poly[i].z()) / (poly[j].z() - poly[i].z()) + poly[i].x())
+                  in = !in;
+              }
+              return in;
+            };
+            auto legLoops = [&](const TriMesh& m, float y) {
+              std::vector<bool> closed;
+              const auto loops = planeSectionLoops(m, 1, y, &closed);
+              std::vector<std::size_t> near;
+              for (std::size_t l = 0; l < loops.size(); ++l) {
+                if (!closed[l] || loops[l].size() < 3) continue;
+                double perimeter = 0;
+                for (std::size_t i = 0; i < loops[l].size(); ++i) perimeter += (loops[l][i] - loops[l][(i + 1) % loops[l].size()]).norm();
+                if (perimeter < 0.1) continue;  // fragments, not a leg
+                Vec3f c = Vec3f::Zero();
+                for (const Vec3f& p : loops[l]) c += p;
+                c /= static_cast<float>(loops[l].size());
+                if (std::hypot(c.x() - pelvis.x(), c.z() - pelvis.z()) < 0.25) near.push_back(l);
+              }
+              int n = 0;
+              for (std::size_t a : near) {
+                bool nested = false;
+                for (std::size_t b : near) nested = nested || (a != b && inside(loops[a][0], loops[b]));
+                n += !nested;
+              }
+              return n;
+            };
+            // The crotch of the true dressed body: the highest section of outer.ply below the
+            // pelvis whose outermost loops are two legs (the trousers' crotch, below the body's).
+            float bottom = -std::numeric_limits<float>::max();
+            for (const Vec3f& v : outer.vertices) bottom = std::max(bottom, v.y());
+            float crotch = std::numeric_limits<float>::quiet_NaN();
+            // Two legs for 2 cm on (the hem of a shirt over the trousers can leave two
+            // loops for a section or two higher up).
+            for (float y = static_cast<float>(pelvis.y()); y < bottom && std::isnan(crotch); y += 0.005f) {
+              bool legs = true;
+              for (int k = 0; k <= 4 && legs; ++k) legs = legLoops(outer, y + 0.005f * k) >= 2;
+              if (legs) crotch = y;
+            }
+            if (std::isnan(crotch)) throw InputError(outerFile, "no section below the pelvis cuts two leg loops");
+            const int dressedLegs = legLoops(dressed, crotch + 0.05f), outerLegs = legLoops(outer, crotch + 0.05f);
+
+            OrderedJson report;
+            report["stage"] = "mesh";
+            report["checks"] = meshReportJson(checks);
+            OrderedJson a = summaryJson(seenMm);
+            a["p90"] = quantile(seenMm, 0.9);
+            report["accuracy_seen_mm"] = a;
+            OrderedJson all = summaryJson(allMm);
+            all["p90"] = quantile(allMm, 0.9);
+            report["accuracy_all_mm"] = all;
+            OrderedJson back = summaryJson(backMm);
+            back["p90"] = quantile(backMm, 0.9);
+            report["outer_to_dressed_seen_mm"] = back;
+            report["seen_share"] = static_cast<double>(seenMm.size()) / allMm.size();
+            OrderedJson legs;
+            legs["crotch_y_m"] = crotch;
+            legs["section_y_m"] = crotch + 0.05f;
+            legs["dressed_leg_loops"] = dressedLegs;
+            legs["outer_leg_loops"] = outerLegs;
+            legs["separated"] = dressedLegs == 2;
+            report["legs"] = legs;
+            report["definitions"] =
+                "accuracy_seen_mm: dressed.ply samples to gt/canonical/outer.ply among those seen at incidence "
+                "under 70 degrees in at least 3 turn-around frames (the mesh moved rigidly with the true "
+                "pelvis); accuracy_all_mm: every sample; outer_to_dressed_seen_mm: outer.ply's seen samples to "
+                "dressed.ply; legs: outermost closed loops of at least 10 cm within 25 cm of the pelvis's "
+                "vertical cut 5 cm below the crotch (the first section of outer.ply below the pelvis with "
+                "two)";
+            out.writeJson("report.json", report);
+            MeshPreviewOptions view;
+            view.views = 4;
+            TriMesh shown = dressed;
+            shown.colors = valueColors(toOuter.distances(dressed.vertices), 0.0f, 0.02f);
+            const cv::Mat png = renderMeshPreview({&shown}, view);
+            out.write("accuracy.png", [&](const fs::path& t) { writePng(t, png); });
+            std::printf("mesh: %s, genus %d, %.0f %% of edges within 2 cm +- 30 %%; accuracy (seen) mean %.2f p90 %.2f mm, "
+                        "all %.2f mm, outer to dressed %.2f mm; %d leg loops 5 cm below the crotch\n",
+                        checks.problem().empty() ? "closed manifold" : checks.problem().c_str(), checks.genus,
+                        100 * checks.edgeShareWithin, summarize(seenMm).mean, quantile(seenMm, 0.9), summarize(allMm).mean,
+                        summarize(backMm).mean, dressedLegs);
+          }};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -422,5 +585,5 @@ int main(int argc, char** argv) {
     }
   }
   return runStageCommands(static_cast<int>(args.size()), args.data(), "eval",
-                          "compare a stage's artifact with the ground truth", {trackBodyCommand(), parseCommand(), fuseCommand()});
+                          "compare a stage's artifact with the ground truth", {trackBodyCommand(), parseCommand(), fuseCommand(), meshCommand()});
 }

@@ -24,24 +24,6 @@ double secondsSince(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
-OrderedJson reportJson(const MeshReport& r) {
-  OrderedJson j;
-  j["vertices"] = r.vertices;
-  j["faces"] = r.faces;
-  j["edges"] = r.edges;
-  j["components"] = r.components;
-  j["boundary_edges"] = r.boundaryEdges;
-  j["closed_manifold"] = r.manifoldProblem.empty();
-  if (!r.manifoldProblem.empty()) j["manifold_problem"] = r.manifoldProblem;
-  j["self_intersects"] = r.selfIntersects;
-  j["genus"] = r.genus;
-  j["edge_mean_m"] = r.edgeMeanM;
-  j["edge_min_m"] = r.edgeMinM;
-  j["edge_max_m"] = r.edgeMaxM;
-  j["edge_share_within_tolerance"] = r.edgeShareWithin;
-  return j;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -55,7 +37,9 @@ int main(int argc, char** argv) {
       "OpenVDB's sparse grid: the normals splatted and smoothed, the indicator solved by PCG "
       "over a band of mesh.band_cells around the points and what it encloses, its level at "
       "the points' mean, the largest component kept. Then CGAL's isotropic remeshing to "
-      "mesh.edge_m (aimed mesh.edge_correction higher) and the checks: closed, 2-manifold, one "
+      "mesh.edge_m (aimed mesh.edge_correction higher), where the result intersects itself "
+      "the Poisson surface kept at its own resolution within mesh.edge_m of the intersections "
+      "(doubling, up to 3 rounds), and the checks: closed, 2-manifold, one "
       "component, no self-intersection (a failure is an error, exit 2, nothing written); the "
       "genus is reported. Writes dressed.ply (canonical main-camera coordinates, metres), "
       "report.json (counts, edge statistics, genus, checks, per-step seconds) and dressed.png.";
@@ -106,10 +90,14 @@ int main(int argc, char** argv) {
     }
     const auto t2 = std::chrono::steady_clock::now();
     TriMesh dressed;
+    int avoidRounds = 0, intersectionsLeft = 0;
     {
       auto step = ctx.step("remesh");
       try {
-        dressed = remeshIsotropic(closed, correction * edge, iterations);
+        // Parts of the surface closer than the edge (the slot between a sleeve and the arm)
+        // can cut each other at 2 cm: left finer there.
+        dressed = remeshAvoidingSelfIntersections(closed, correction * edge, iterations, 3, edge, &avoidRounds,
+                                                  &intersectionsLeft);
       } catch (const std::runtime_error& e) {
         throw InputError(tsdfFile, std::string("the Poisson surface cannot be remeshed: ") + e.what());
       }
@@ -141,7 +129,8 @@ int main(int argc, char** argv) {
     p["vertices"] = static_cast<int>(closed.vertices.size());
     p["faces"] = static_cast<int>(closed.faces.size());
     report["poisson"] = p;
-    report["dressed"] = reportJson(r);
+    report["dressed"] = meshReportJson(r);
+    report["self_intersection_rounds"] = avoidRounds;  // remeshing again around intersections
     OrderedJson times;
     times["read_s"] = readS;
     times["oriented_points_s"] = pointsS;

@@ -1,1 +1,1 @@
-simulcap_stage(oracle SOURCES main.cpp DEPS simulcap_stage simulcap_io simulcap_body simulcap_scene simulcap_track simulcap_parse simulcap_volume)
+simulcap_stage(oracle SOURCES main.cpp DEPS simulcap_stage simulcap_io simulcap_body simulcap_scene simulcap_track simulcap_parse simulcap_volume simulcap_mesh simulcap_render)

@@ -19,6 +19,9 @@
 #include "stage/Stage.h"
 #include "track/TrackingLoop.h"
 #include "volume/FuseStage.h"
+#include "io/PlyIO.h"
+#include "mesh/Remesh.h"
+#include "render/MeshPreview.h"
 
 using namespace simulcap;
 
@@ -171,9 +174,48 @@ StageCommand fuseCommand() {
           }};
 }
 
+StageCommand meshCommand() {
+  CommandSpec spec;
+  spec.name = "mesh";
+  spec.summary = "the mesh artifact from gt/ (gt/canonical/outer.ply as dressed.ply)";
+  spec.description =
+      "Writes what simulcap-mesh writes, from the ground truth: dressed.ply is "
+      "gt/canonical/outer.ply (the closed outer envelope of the canonical dressed body, "
+      "canonical main-camera coordinates), report.json its checks (closed, 2-manifold, one "
+      "component, genus, edge statistics; self-intersection is not tested: the envelope's "
+      "2 mm cells make that slow) and dressed.png. --fuse is accepted and only recorded, so "
+      "that MESH=\"simulcap-oracle mesh SEQ\" takes simulcap-mesh's arguments. The envelope "
+      "is meshed at 2 mm, not remeshed to 2 cm.";
+  spec.positional("SEQ", "the sequence with its ground truth");
+  spec.option("fuse", "DIR", "recorded only (the pipeline passes it)");
+  return {spec, [](StageContext& ctx) {
+            const fs::path seqDir = ctx.args().positional(0);
+            const fs::path outerFile = seqDir / "gt/canonical/outer.ply";
+            if (!fs::is_regular_file(outerFile)) {
+              throw InputError(outerFile, "missing (a sequence from an older generator: generate it again)");
+            }
+            const TriMesh outer = readPly(outerFile);
+            if (outer.faces.empty()) throw InputError(outerFile, "no faces");
+            const MeshReport r = meshReport(outer, 0.02, 0.3, false);
+            std::vector<std::pair<std::string, fs::path>> inputs = {{"sequence", seqDir}};
+            if (ctx.args().given("fuse")) inputs.emplace_back("fuse", ctx.args().value("fuse"));
+            StageOutput& out = ctx.openOutput(inputs);
+            out.write("dressed.ply", [&](const fs::path& t) { writePly(t, outer); });
+            MeshPreviewOptions view;
+            view.views = 4;
+            const cv::Mat png = renderMeshPreview({&outer}, view);
+            out.write("dressed.png", [&](const fs::path& t) { writePng(t, png); });
+            OrderedJson report;
+            report["stage"] = "mesh";
+            report["source"] = "gt/canonical/outer.ply";
+            report["dressed"] = meshReportJson(r);
+            out.writeJson("report.json", report);
+          }};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   return runStageCommands(argc, argv, "oracle", "write a stage's artifact from the ground truth",
-                          {trackBodyCommand(), parseCommand(), fuseCommand()});
+                          {trackBodyCommand(), parseCommand(), fuseCommand(), meshCommand()});
 }

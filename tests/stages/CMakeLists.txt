@@ -48,3 +48,7 @@ add_dependencies(test_parse_cli simulcap-parse simulcap-eval simulcap-oracle sim
 simulcap_test(test_fuse_cli SOURCES test_fuse_cli.cpp FIXTURE synth-tiny
               DEPS simulcap_io nlohmann_json::nlohmann_json opencv_imgcodecs)
 add_dependencies(test_fuse_cli simulcap-fuse simulcap-oracle simulcap-synth simulcap-body)
+
+simulcap_test(test_mesh_cli SOURCES test_mesh_cli.cpp FIXTURE synth-tiny
+              DEPS simulcap_io simulcap_mesh simulcap_volume nlohmann_json::nlohmann_json)
+add_dependencies(test_mesh_cli simulcap-mesh simulcap-eval simulcap-oracle simulcap-synth)
