@@ -11,14 +11,12 @@ namespace simulcap {
 
 namespace {
 
-std::vector<Vec3f> vertexNormals(const TriMesh& m) {
-  std::vector<Vec3f> n(m.vertices.size(), Vec3f::Zero());
-  for (const Vec3i& f : m.faces) {
-    const Vec3f c = (m.vertices[f[1]] - m.vertices[f[0]]).cross(m.vertices[f[2]] - m.vertices[f[0]]);
-    for (int k = 0; k < 3; ++k) n[f[k]] += c;
-  }
-  for (Vec3f& v : n) v.normalize();
-  return n;
+/// @brief computeVertexNormals of a copy of @p m (the frames are given const).
+std::vector<Vec3f> normalsOf(const TriMesh& m) {
+  TriMesh copy;
+  copy.vertices = m.vertices, copy.faces = m.faces;
+  computeVertexNormals(copy);
+  return copy.normals;
 }
 
 double quantileOf(std::vector<double> v, double q) {
@@ -56,11 +54,11 @@ ClothMotionStats measureClothMotion(const std::vector<TriMesh>& frames, const Tr
   ClothMotionStats s;
   s.vertices = static_cast<int>(n);
   std::vector<char> seenAtFirst(n);
-  const std::vector<Vec3f> n0 = vertexNormals(first);
+  const std::vector<Vec3f> n0 = normalsOf(first);
   for (std::size_t i = 0; i < n; ++i) seenAtFirst[i] = facing(first.vertices[i], n0[i]);
   std::vector<float> firstView(n, -1.0f), bestView(n, std::numeric_limits<float>::max());
   for (std::size_t f = 0; f < frames.size(); ++f) {
-    const std::vector<Vec3f> nt = vertexNormals(frames[f]);
+    const std::vector<Vec3f> nt = normalsOf(frames[f]);
     std::vector<double> offsets;
     for (std::size_t i = 0; i < n; ++i) {
       const Vec3f& live = frames[f].vertices[i];

@@ -514,10 +514,16 @@ StageCommand meshCommand() {
             float crotch = std::numeric_limits<float>::quiet_NaN();
             // Two legs for 2 cm on (the hem of a shirt over the trousers can leave two
             // loops for a section or two higher up).
-            for (float y = static_cast<float>(pelvis.y()); y < bottom && std::isnan(crotch); y += 0.005f) {
+            // Each 5 mm section of outer.ply (3M faces) is cut once.
+            std::vector<int> loopsAt;
+            auto outerLegsAt = [&](std::size_t step) {
+              while (loopsAt.size() <= step) loopsAt.push_back(legLoops(outer, static_cast<float>(pelvis.y()) + 0.005f * loopsAt.size()));
+              return loopsAt[step];
+            };
+            for (std::size_t step = 0; pelvis.y() + 0.005 * step < bottom && std::isnan(crotch); ++step) {
               bool legs = true;
-              for (int k = 0; k <= 4 && legs; ++k) legs = legLoops(outer, y + 0.005f * k) >= 2;
-              if (legs) crotch = y;
+              for (std::size_t k = 0; k <= 4 && legs; ++k) legs = outerLegsAt(step + k) >= 2;
+              if (legs) crotch = static_cast<float>(pelvis.y()) + 0.005f * step;
             }
             if (std::isnan(crotch)) throw InputError(outerFile, "no section below the pelvis cuts two leg loops");
             const int dressedLegs = legLoops(dressed, crotch + 0.05f), outerLegs = legLoops(outer, crotch + 0.05f);
